@@ -1,0 +1,1 @@
+# executor: see the commits that fill it in.

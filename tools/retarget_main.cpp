@@ -1,0 +1,29 @@
+// retarget: the operator's command-line tool.
+//
+//   retarget plan | sweep             solve offline with the planner library (no DDS)
+//   retarget up | request | echo | record | plot   drive and watch the running system
+//
+// Each subcommand lives in its own file and registers itself on the CLI11 app; this file
+// only parses and returns the subcommand's exit status.
+#include <CLI/CLI.hpp>
+
+#ifdef RETARGET_HAVE_OFFLINE_COMMANDS
+#include "offline_commands.hpp"
+#endif
+#ifdef RETARGET_HAVE_ONLINE_COMMANDS
+#include "online_commands.hpp"
+#endif
+
+int main(int argc, char** argv) {
+  CLI::App app{"retarget: minimum-time retargeting of multibody spacecraft"};
+  app.require_subcommand(1);
+  int exit_code = 0;
+#ifdef RETARGET_HAVE_OFFLINE_COMMANDS
+  AddOfflineCommands(app, exit_code);
+#endif
+#ifdef RETARGET_HAVE_ONLINE_COMMANDS
+  AddOnlineCommands(app, exit_code);
+#endif
+  CLI11_PARSE(app, argc, argv);
+  return exit_code;
+}
