@@ -1,0 +1,273 @@
+// Minimum-time pointing planner for the two-link vehicle, models A-D
+// (paper: minimum-time-pointing-two-link.md; ERRATA.md for the corrected formulas).
+//
+// The API follows Ceres' split: a PlanningProblem (what to solve), PlannerOptions (how, every
+// field with a default and its trade-off), and a PlanSummary (what came out, with the proof:
+// every boundary and transversality residual, |H| along the trajectory, the agreement of the
+// controls with the switching functions, pointing at rather than away from the target).
+//
+//   retarget::planner::PlanningProblem problem;
+//   problem.vehicle.model = retarget::core::Model::C;
+//   problem.target.angle_rad = M_PI / 2;               // Psi, any sign and size
+//   retarget::planner::Planner planner;                 // default options
+//   retarget::planner::PlanSummary summary = planner.Solve(problem);
+//   if (summary.IsOptimal()) use(summary.segments);     // else summary.message says why
+//
+// Models A and B are solved in closed form (Eqs. (27)-(32)) and, as a check, numerically
+// by the same shooting code as C and D. Models C and D are solved as the two-point
+// boundary-value problem of Sec. III: state and costate equations (5)-(8), (14); bang-bang
+// controls from the switching functions (16)-(18), switching times found by event location
+// on the dense output of an 8th-order Runge-Kutta integrator (DOP853); the
+// minimizing-boundary-condition method of Sec. IV (NLopt SLSQP, Eqs. (24)-(26), then with
+// (22)), and a Newton polish of the square shooting system. Several candidate extremals are
+// compared and the fastest verified one is returned.
+//
+// Nothing here throws for a bad problem: Solve() reports PlanStatus::kInvalidProblem with a
+// message naming the bad field. Only the Planner constructor throws, for invalid options.
+// Thread safety: Planner::Solve may be called concurrently from several threads on one
+// Planner; the warm-start cache is guarded by a mutex (solves themselves run unlocked).
+#pragma once
+
+#include "retarget/core/dynamics.hpp"
+#include "retarget/core/propagate.hpp"
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace retarget::planner {
+
+using Costate = Eigen::Vector4d;  ///< lambda = (lambda1..lambda4), Eq. (14); lambda0 = 1
+
+/// What to solve: point link 2 of `vehicle` at `target` in minimum time, from
+/// `initial_state` at rest at the end (Eqs. (9)-(12)).
+struct PlanningProblem {
+  core::Vehicle vehicle;                              ///< model, mass properties, torque limits
+  core::State initial_state = core::State::Zero();    ///< x(0), Eq. (10) by default (rest)
+  core::Target target;                                ///< Psi (rad, any value) and R (> 1, inf ok)
+
+  /// True when the problem can be solved; otherwise false and *error (if given) names the
+  /// bad field and value: non-finite state, Psi not finite, R <= 1 or NaN, a torque limit or
+  /// inertia <= 0, a singular mass matrix, an unknown model, or a locked joint (the elbow
+  /// for model A, the shoulder for model B) given a non-zero initial rate.
+  bool IsValid(std::string* error) const;
+};
+
+/// How to solve. Every field has a default suited to the paper's problem; the comments give
+/// the trade-off of changing it.
+struct PlannerOptions {
+  // --- Integration of the state-costate system (5)-(8), (14) --------------------------------
+  /// Relative and absolute local error tolerance of the DOP853 integrator in the final
+  /// solve (Newton polish and verification). Smaller: more accurate switching times and
+  /// residuals, more steps per integration. Must lie in [1e-14, 1e-6]; the residual
+  /// threshold below needs it at least 100 times smaller than boundary_tolerance.
+  double integration_tolerance = 1e-12;
+  /// Tolerance used while searching (initial guess, continuation, the NLopt steps). Looser
+  /// is faster but makes the finite-difference gradients noisier. In [1e-13, 1e-5].
+  double search_integration_tolerance = 1e-10;
+  /// Upper bound on the number of control switches in one trajectory; more are treated as
+  /// chattering (a singular arc approximated by bang-bang, Sec. III) and reported.
+  int max_switches = 24;
+
+  // --- Acceptance: when is a plan called optimal ---------------------------------------------
+  /// Max |residual| of every boundary and transversality condition (11), (12), (22), (23)
+  /// for a plan to be optimal. The paper reaches 1e-8; tighter needs a tighter
+  /// integration_tolerance.
+  double boundary_tolerance = 1e-8;
+  /// Max |H| along the whole trajectory (H is constant for this autonomous system and must
+  /// be 0 at the free final time, Eq. (23)). Looser accepts worse integrations.
+  double hamiltonian_tolerance = 1e-7;
+  /// A control is allowed to disagree with the sign of its switching function (18) only
+  /// where |H_ui| is below this value times the switching function's scale (numerical zero
+  /// around each switch). Larger hides real sign errors; smaller flags round-off.
+  double switching_sign_tolerance = 1e-7;
+  /// A switch is a candidate singular arc when |d/dt H_ui| at the switch is below this
+  /// value times its scale (tangential zero, Eq. (21)); the arc is reported as singular when
+  /// |H_ui| then stays below switching_sign_tolerance for longer than singular_arc_min_duration.
+  double singular_arc_tolerance = 1e-6;
+  /// Minimum duration (fraction of t_f) of a near-zero switching function for it to count
+  /// as a singular arc rather than a tangential touch.
+  double singular_arc_min_duration = 0.02;
+
+  // --- Search --------------------------------------------------------------------------------
+  /// Run the minimizing-boundary-condition method of Sec. IV (two NLopt SLSQP steps) on
+  /// cold starts before the Newton polish. Off: Newton with continuation only (faster on
+  /// easy targets, less robust far from the guess).
+  bool use_minimizing_boundary_condition = true;
+  /// Maximum iterations of each NLopt step of Sec. IV. More: slower failures.
+  int max_mbc_iterations = 60;
+  /// Maximum Newton iterations of the final polish (per candidate, per continuation step).
+  int max_newton_iterations = 25;
+  /// Compare every candidate extremal (both turn directions, continuation and direct
+  /// starts) and return the fastest verified one. Off: return the first verified one
+  /// (faster, may be a slower extremal near a change of control structure).
+  bool search_all_candidates = true;
+  /// Wall-time budget of one Solve, ms; the search stops and reports not_converged when it
+  /// is exceeded. <= 0 means no limit.
+  double max_solve_time_ms = 2000.0;
+
+  // --- Warm start ----------------------------------------------------------------------------
+  /// Reuse solved neighbours from the Planner's cache as initial guesses. A warm start is
+  /// verified exactly like a cold one; it only changes where the search begins.
+  bool use_warm_start = true;
+  /// Targets within this angle (rad) of a cached solution of the same vehicle and initial
+  /// state are tried from the cached costates before a cold start.
+  double warm_start_max_angle_rad = 0.35;
+  /// Number of solved problems the cache keeps (least recently used are dropped).
+  std::size_t cache_capacity = 2048;
+
+  // --- Output --------------------------------------------------------------------------------
+  /// Samples of the trajectory in the summary (uniform in time, plus every switching
+  /// time); 0 for none. More: bigger summaries, no effect on accuracy.
+  int trajectory_samples = 201;
+  /// Also solve models A and B numerically and report the difference from the closed form
+  /// in PlanSummary::analytic_check_difference (costs one numerical solve).
+  bool check_analytic_numerically = true;
+
+  /// True when every field is in range; otherwise false and *error names the field.
+  bool IsValid(std::string* error) const;
+};
+
+/// Outcome of a solve.
+enum class PlanStatus {
+  kOptimal,             ///< every necessary condition verified (see PlanSummary)
+  kInvalidProblem,      ///< the problem or options were rejected before solving; see message
+  kNotConverged,        ///< no candidate reached the boundary conditions (11), (12), (22), (23)
+  kConditionsViolated,  ///< converged, but a verification check failed (|H|, control signs,
+                        ///< pointing away from the target, ...); see message
+  kSingularArc,         ///< a switching function vanishes over an interval (Eq. (21)):
+                        ///< bang-bang is not optimal there, the plan is not returned as optimal
+  kTimeLimit,           ///< PlannerOptions::max_solve_time_ms was exceeded
+};
+
+/// "optimal", "invalid_problem", "not_converged", "conditions_violated", "singular_arc",
+/// "time_limit".
+std::string_view PlanStatusName(PlanStatus status);
+
+/// Residuals of the boundary and transversality conditions at t_f, as solved.
+struct BoundaryResiduals {
+  double final_rate_1 = 0.0;       ///< x2(t_f), Eq. (11), rad per time unit
+  double final_rate_2 = 0.0;       ///< x4(t_f), Eq. (11), rad per time unit
+  double pointing = 0.0;           ///< Eq. (12)
+  double transversality = 0.0;     ///< Eq. (22) (0 for A and B: one pointing angle is free)
+  double hamiltonian_final = 0.0;  ///< H(t_f), Eq. (23)
+
+  /// Largest absolute value of the five.
+  double MaxAbs() const;
+};
+
+/// One sample of the optimal trajectory.
+struct TrajectorySample {
+  double time = 0.0;                                         ///< plan time, time unit
+  core::State state = core::State::Zero();                   ///< x(t)
+  Costate costate = Costate::Zero();                         ///< lambda(t), Eq. (14)
+  core::Control control = core::Control::Zero();             ///< u(t) on the arc from t
+  Eigen::Vector2d switching = Eigen::Vector2d::Zero();       ///< (H_u1, H_u2) = lambda^T g_i
+  Eigen::Vector2d switching_rate = Eigen::Vector2d::Zero();  ///< their time derivatives
+  double hamiltonian = 0.0;                                  ///< H, Eq. (13), lambda0 = 1
+};
+
+/// What a solve produced. Switching functions are lambda^T g_i(x) with g_i the columns of
+/// core::ControlInput, i.e. the paper's (16)-(17) times the positive factor T_max_i / det M.
+struct PlanSummary {
+  PlanStatus status = PlanStatus::kNotConverged;
+  std::string message;  ///< one line: why this status (names the failing check)
+
+  core::Model model = core::Model::C;
+  double target_angle_rad = 0.0;  ///< Psi as solved: wrapped to (-pi, pi]
+  double target_distance = 0.0;   ///< R
+  core::State initial_state = core::State::Zero();
+
+  double final_time = 0.0;  ///< t_f, time unit, Eq. (9)
+  /// Switching times of each control (plan time from 0, ascending). For A and B only the
+  /// driven joint's control is listed (the locked joint's torque is a holding torque).
+  std::vector<double> u1_switch_times;
+  std::vector<double> u2_switch_times;
+  double u1_initial = 0.0;  ///< sign of u1 on the first arc (0 for model B: not a control)
+  double u2_initial = 0.0;  ///< sign of u2 on the first arc (0 for model A)
+  /// Piecewise-constant controls covering [0, t_f], contiguous, in plan time. For A and B
+  /// the locked joint's entry is 0: its lock holds it (see max_holding_torque).
+  std::vector<core::TorqueSegment> segments;
+
+  Costate initial_costate = Costate::Zero();  ///< lambda(0), scaled so that H = 0, lambda0 = 1
+  Costate final_costate = Costate::Zero();    ///< lambda(t_f)
+  core::State predicted_final_state = core::State::Zero();  ///< x(t_f)
+  std::vector<TrajectorySample> trajectory;                 ///< sampled solution
+
+  BoundaryResiduals residuals;         ///< every boundary / transversality residual
+  double boundary_residual = 0.0;      ///< residuals.MaxAbs()
+  double hamiltonian_max_abs = 0.0;    ///< max |H| over the trajectory (every step), Eq. (23)
+  double switching_sign_violation = 0.0;  ///< max over t of u_i H_ui / scale (> 0: disagrees)
+  bool points_at_target = false;       ///< link 2 points at, not away from, the target
+  double final_pointing_error_rad = 0.0;  ///< core::PointingError at x(t_f)
+  /// Models A and B: max |holding torque| / that joint's limit along the trajectory
+  /// (Eqs. (29), (32)); > 1 means the lock needs more than the joint's torque limit.
+  double max_holding_torque_ratio = 0.0;
+  /// Models A and B with check_analytic_numerically: |t_f numerical - t_f closed form| /
+  /// t_f; NaN when not computed.
+  double analytic_check_difference = 0.0;
+
+  int iterations = 0;            ///< optimiser + Newton iterations, all candidates
+  int integrations = 0;          ///< integrations of the state-costate system
+  int candidates_compared = 0;   ///< verified extremals compared for the minimum
+  bool warm_started = false;     ///< the returned plan started from a cached neighbour
+  double solve_time_ms = 0.0;    ///< wall time of Solve
+
+  bool IsOptimal() const { return status == PlanStatus::kOptimal; }
+  /// One line: status, t_f, switch counts, residual, |H|, time.
+  std::string BriefReport() const;
+  /// Several lines: everything above plus switch times, costates, final state, residuals.
+  std::string FullReport() const;
+};
+
+/// Closed-form minimum-time slews of the one-axis models (Sec. V, Eqs. (27)-(32)), from
+/// any initial state of the free joint (rest included), for any mass properties and torque
+/// limits: a double integrator of acceleration T_max / I moving the free joint to the
+/// exact angle at which link 2 points at the target (for B, the bearing of the target from
+/// the elbow; for A, the shoulder angle solving Eq. (12) with the elbow locked).
+struct AnalyticSlew {
+  double final_time = 0.0;      ///< t_f, Eqs. (27), (30) when from rest
+  double switch_time = 0.0;     ///< the single switch of the driven control
+  double initial_sign = 0.0;    ///< +1 or -1: the driven control on the first arc (28), (31)
+  double final_angle_rad = 0.0; ///< x1(t_f) for A, x3(t_f) for B
+};
+
+/// Closed form for model A or B. Throws std::invalid_argument when the problem is invalid
+/// (see PlanningProblem::IsValid) or the model is C or D.
+AnalyticSlew SolveOneAxisAnalytic(const PlanningProblem& problem);
+
+/// The planner: solves problems and keeps a cache of solved ones for warm starts.
+class Planner {
+ public:
+  /// Throws std::invalid_argument naming the field when `options` is invalid.
+  explicit Planner(PlannerOptions options = PlannerOptions());
+  ~Planner();
+  Planner(const Planner&) = delete;
+  Planner& operator=(const Planner&) = delete;
+
+  /// Solves `problem` (never throws for a bad problem: kInvalidProblem). Thread-safe.
+  PlanSummary Solve(const PlanningProblem& problem);
+  /// Solves without reading or writing the cache (a cold start). Thread-safe.
+  PlanSummary SolveCold(const PlanningProblem& problem) const;
+
+  const PlannerOptions& options() const { return options_; }
+  /// Number of cached solutions.
+  std::size_t CacheSize() const;
+  /// Drops every cached solution.
+  void ClearCache();
+
+ private:
+  struct Cache;
+  PlannerOptions options_;
+  std::unique_ptr<Cache> cache_;
+};
+
+/// One cold solve with the given options (no cache). Never throws: invalid options or
+/// problem give kInvalidProblem.
+PlanSummary Solve(const PlanningProblem& problem, const PlannerOptions& options = PlannerOptions());
+
+}  // namespace retarget::planner
