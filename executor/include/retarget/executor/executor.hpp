@@ -1,0 +1,199 @@
+// The executor's algorithm, with no DDS in it (PX4 shape: the node in executor/node adapts
+// it to topics). It turns torque schedules into time-tagged torque commands anchored to the
+// plant's simulation clock, follows telemetry against the predicted trajectory (propagated
+// with the shared dynamics core), asks for re-plans from the measured state when it drifts,
+// and reports every request's lifecycle with a reason.
+//
+// Every input carries the time it happened: simulation time inside telemetry, and the
+// caller's wall clock (seconds, any epoch) as an argument, so the class never reads a clock
+// and is tested deterministically.
+#pragma once
+
+#include "retarget/core/dynamics.hpp"
+#include "retarget/core/propagate.hpp"
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace retarget::executor {
+
+/// Lifecycle states the executor reports (a subset of msg::RetargetState).
+enum class RequestState { kExecuting, kCompleted, kAborted };
+
+/// "executing", "completed", "aborted".
+const char* RequestStateName(RequestState state);
+
+/// What the executor needs of a planner's TorqueSchedule.
+struct Schedule {
+  std::string vehicle_id;
+  std::uint64_t request_id = 0;
+  bool optimal = false;
+  std::string reason;                  ///< planner's explanation (shown on failure)
+  core::Target target;
+  core::State initial_state = core::State::Zero();
+  double plan_start_sim_time = -1.0;   ///< sim time of plan time 0; < 0: start when convenient
+  double final_time = 0.0;             ///< t_f, time unit
+  std::vector<core::TorqueSegment> segments;  ///< plan time, contiguous from 0 to t_f
+};
+
+/// One telemetry sample.
+struct TelemetrySample {
+  std::string vehicle_id;
+  double sim_time = 0.0;
+  core::State state = core::State::Zero();
+};
+
+/// A torque command to send to the plant.
+struct Command {
+  std::string vehicle_id;
+  std::uint64_t command_id = 0;
+  std::uint64_t request_id = 0;
+  core::Target target;
+  bool hold = false;                          ///< zero torque now, cancel pending segments
+  std::vector<core::TorqueSegment> segments;  ///< simulation time
+};
+
+/// A lifecycle report for one operator request.
+struct StatusUpdate {
+  std::string vehicle_id;
+  std::uint64_t request_id = 0;
+  std::uint64_t command_id = 0;
+  RequestState state = RequestState::kExecuting;
+  std::string reason;
+  double planned_time = 0.0;        ///< t_f of the first plan, time unit
+  double achieved_time = 0.0;       ///< first torque to at-rest-and-aligned, time unit
+  double pointing_error_rad = 0.0;  ///< latest measured pointing error
+  std::uint32_t replan_count = 0;
+};
+
+/// A request for a new plan from the vehicle's current state (closed loop, preemption).
+struct ReplanRequest {
+  std::string vehicle_id;
+  std::uint64_t request_id = 0;           ///< fresh id, see Executor::IsReplanId
+  std::uint64_t replaces_request_id = 0;  ///< the operator request it serves
+  core::Target target;
+};
+
+/// What one input produced: messages to publish, in order.
+struct Outputs {
+  std::vector<Command> commands;
+  std::vector<StatusUpdate> statuses;
+  std::vector<ReplanRequest> replans;
+  /// Appends `other`'s messages after this one's.
+  void Append(Outputs other);
+};
+
+/// Tuning of the executor. Every field has a default and a trade-off.
+struct ExecutorOptions {
+  /// Simulation time between the latest telemetry and the first torque of a schedule that
+  /// may start whenever (from rest). Must exceed the telemetry age plus the command's
+  /// transit time, in simulation time; larger wastes time before the manoeuvre.
+  double lead_time = 0.2;
+  /// Re-plan when a measured joint angle strays this far from the prediction, rad. Smaller
+  /// re-plans more often (each costs one solve and a lead time); larger ends less accurately.
+  double drift_angle_tolerance_rad = 1e-3;
+  /// Re-plan when a measured joint rate strays this far from the prediction, rad/time.
+  double drift_rate_tolerance = 1e-3;
+  /// Re-plans allowed per operator request before the request is aborted.
+  int max_replans = 8;
+  /// Completed when |pointing error| and both joint rates are below these after the last torque.
+  double completion_pointing_tolerance_rad = 1e-4;
+  double completion_rate_tolerance = 1e-4;
+  /// Simulation time allowed after the last torque for telemetry to show rest and alignment
+  /// before re-planning (or aborting when no re-plans are left).
+  double settle_time = 0.05;
+  /// Wall seconds without telemetry from an executing vehicle before aborting. Set to about
+  /// three telemetry periods: shorter aborts on jitter, longer leaves a dead plant unnoticed.
+  double telemetry_timeout_s = 0.1;
+  /// Wall seconds to wait for a re-plan before aborting.
+  double replan_timeout_s = 5.0;
+  /// RK4 step of the predicted trajectory, time unit (core::Propagate).
+  double prediction_step = 1e-3;
+
+  /// True when every field is in range; otherwise false with a message naming the field.
+  bool IsValid(std::string* error) const;
+};
+
+/// Executes schedules for a fleet. Not thread-safe: the node calls it from one thread.
+class Executor {
+ public:
+  /// `vehicles` maps vehicle id to its dynamics (the planner's model). Throws
+  /// std::invalid_argument when the options are invalid.
+  Executor(std::map<std::string, core::Vehicle> vehicles, ExecutorOptions options);
+
+  /// An operator request seen on the request topic: a vehicle executing another request is
+  /// preempted (that request aborted, reason names the new one); the new request's
+  /// schedule, planned from the current state, then takes over.
+  Outputs OnOperatorRequest(const std::string& vehicle_id, std::uint64_t request_id, double wall_time);
+
+  /// A schedule from the planner: executes it (operator request) or continues with it (re-plan).
+  Outputs OnSchedule(const Schedule& schedule, double wall_time);
+
+  /// The planner refused or failed a request this executor is following (for a re-plan:
+  /// aborts the operator request it serves, with the planner's reason).
+  Outputs OnPlannerFailure(const std::string& vehicle_id, std::uint64_t request_id,
+                           const std::string& reason, double wall_time);
+
+  /// The plant refused a command: aborts the request it served, with the plant's reason.
+  Outputs OnPlantRefusal(const std::string& vehicle_id, std::uint64_t command_id,
+                         const std::string& reason, double wall_time);
+
+  /// A telemetry sample: drift check, re-plan, completion.
+  Outputs OnTelemetry(const TelemetrySample& sample, double wall_time);
+
+  /// Periodic check of deadlines (telemetry lost, re-plan overdue). Call a few times per
+  /// telemetry period.
+  Outputs Tick(double wall_time);
+
+  /// Ids the executor gives its own re-plan requests have the top bit set.
+  static bool IsReplanId(std::uint64_t request_id) { return (request_id >> 63) != 0; }
+
+  /// True while the vehicle has a request in execution.
+  bool IsExecuting(const std::string& vehicle_id) const;
+
+ private:
+  struct Execution {
+    std::uint64_t request_id = 0;        // operator request served
+    core::Target target;
+    double planned_time = 0.0;           // t_f of the first plan
+    double first_torque_time = -1.0;     // sim time the first command started
+    std::uint64_t command_id = 0;        // latest command sent
+    std::vector<core::TorqueSegment> segments;  // latest command, sim time
+    double command_end_time = 0.0;       // end of the latest command's last segment
+    core::State predicted_state = core::State::Zero();  // prediction at predicted_time
+    double predicted_time = 0.0;
+    std::uint32_t replans = 0;
+    std::optional<std::uint64_t> pending_replan;  // re-plan id awaited
+    double pending_since_wall = 0.0;
+    double last_telemetry_wall = 0.0;
+    double last_pointing_error = 0.0;
+  };
+  struct VehicleTrack {
+    core::Vehicle vehicle;
+    std::optional<TelemetrySample> latest;
+    double latest_wall = 0.0;
+    std::optional<Execution> execution;
+    std::uint64_t next_command_id = 1;
+  };
+
+  Outputs Start(VehicleTrack& track, const Schedule& schedule, double wall_time);
+  Outputs Continue(VehicleTrack& track, const Schedule& schedule, double wall_time);
+  Outputs Abort(const std::string& vehicle_id, VehicleTrack& track, const std::string& reason);
+  Outputs RequestReplan(const std::string& vehicle_id, VehicleTrack& track, const std::string& why,
+                        double wall_time);
+  StatusUpdate MakeStatus(const std::string& vehicle_id, const Execution& e, RequestState state,
+                          std::string reason) const;
+  Command MakeCommand(const std::string& vehicle_id, VehicleTrack& track, const Schedule& schedule,
+                      double start_sim_time);
+
+  std::map<std::string, VehicleTrack> tracks_;
+  ExecutorOptions options_;
+  std::uint64_t next_replan_serial_ = 1;
+  std::set<std::pair<std::string, std::uint64_t>> finished_requests_;  // (vehicle, operator request id)
+};
+
+}  // namespace retarget::executor
