@@ -1,1 +1,30 @@
-# filled in by later commits
+# plant_sim: the plant simulator (issue 2).
+#   retarget_sim             DDS-free: CVODE integration of each vehicle under time-tagged
+#                            torque segments, the fleet, the settings file.
+#   retarget_plant_sim_node  DDS shell around retarget_sim (needs retarget_dds, retarget_idl).
+#   plant_sim                the process (main.cpp: options, node, signals, join).
+
+add_library(retarget_sim
+  src/vehicle_simulator.cpp
+  src/plant_simulation.cpp
+)
+target_include_directories(retarget_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(retarget_sim
+  PUBLIC retarget_core
+  PRIVATE
+    SUNDIALS::cvode_shared
+    SUNDIALS::nvecserial_shared
+    SUNDIALS::sunmatrixdense_shared
+    SUNDIALS::sunlinsoldense_shared
+    SUNDIALS::sunnonlinsolfixedpoint_shared
+)
+
+if(BUILD_TESTING)
+  add_executable(retarget_sim_test
+    tests/vehicle_simulator_test.cpp
+    tests/plant_simulation_test.cpp
+  )
+  target_link_libraries(retarget_sim_test PRIVATE retarget_sim GTest::gtest_main)
+  add_test(NAME plant_sim.simulator COMMAND retarget_sim_test)
+  set_tests_properties(plant_sim.simulator PROPERTIES LABELS unit TIMEOUT 60)
+endif()
