@@ -1,0 +1,26 @@
+# Settings of the executor process (executor --config DIR reads DIR/executor.yaml).
+# Times are in the vehicles' time unit unless they end in _s (wall-clock seconds).
+
+# Simulation time from the latest telemetry to the first torque of a plan from rest.
+lead_time: 0.2
+# Re-plan from the measured state when it strays this far from the prediction.
+drift:
+  angle_tolerance_rad: 1.0e-3
+  rate_tolerance: 1.0e-3
+# Re-plans allowed per request before it is aborted.
+max_replans: 8
+# Completed when, after the last torque, the pointing error and both joint rates are below
+# these; re-planned (or aborted) when they are not within settle_time.
+completion:
+  pointing_tolerance_rad: 1.0e-4
+  rate_tolerance: 1.0e-4
+  settle_time: 0.05
+# Abort when an executing vehicle's telemetry is silent this long (about three periods of
+# the plant's telemetry in wall time: 20 Hz at real-time factor 1 gives 0.05 s periods).
+telemetry_timeout_s: 0.15
+# Abort when a re-plan is not answered within this time.
+replan_timeout_s: 5.0
+# RK4 step of the predicted trajectory.
+prediction_step: 1.0e-3
+# Period of the executor's loop, wall s.
+loop_period_s: 0.002

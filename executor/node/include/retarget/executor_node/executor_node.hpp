@@ -1,0 +1,54 @@
+// The executor process on the bus: adapts executor::Executor to DDS.
+//
+// Reads:  retarget/schedule (TorqueSchedule, only those published after this executor
+//         started), retarget/telemetry (Telemetry, with a requested deadline),
+//         retarget/status (RetargetStatus: the planner's failures of re-plans, the plant's
+//         refusals of commands), retarget/request (RetargetRequest: operator requests that
+//         preempt a running one).
+// Writes: retarget/command (TorqueCommand), retarget/status (source "executor": executing,
+//         completed, aborted), retarget/request (re-plans from the current state).
+#pragma once
+
+#include "retarget/common/config.hpp"
+#include "retarget/dds/participant.hpp"
+#include "retarget/dds/reader.hpp"
+#include "retarget/dds/writer.hpp"
+#include "retarget/executor/executor.hpp"
+
+#include <functional>
+
+namespace retarget::executor_node {
+
+/// Settings of the executor process (config/executor.yaml).
+struct NodeOptions {
+  executor::ExecutorOptions executor;
+  /// Period of the node's loop (drain topics, check deadlines), wall seconds.
+  double loop_period_s = 0.002;
+};
+
+/// Reads NodeOptions from a settings file; throws config::ConfigError naming the key.
+NodeOptions LoadNodeOptions(const config::Settings& settings);
+
+class ExecutorNode {
+ public:
+  /// Creates the DDS entities. Throws dds::DdsError or std::invalid_argument.
+  ExecutorNode(dds::Participant& participant, const config::Fleet& fleet, NodeOptions options);
+
+  /// Runs until `keep_running` returns false.
+  void Run(const std::function<bool()>& keep_running);
+
+ private:
+  void Publish(executor::Outputs outputs);
+
+  NodeOptions options_;
+  executor::Executor executor_;
+  dds::Reader<msg::TorqueSchedule> schedules_;
+  dds::Reader<msg::Telemetry> telemetry_;
+  dds::Reader<msg::RetargetStatus> statuses_;
+  dds::Reader<msg::RetargetRequest> requests_;
+  dds::Writer<msg::TorqueCommand> commands_;
+  dds::Writer<msg::RetargetStatus> status_;
+  dds::Writer<msg::RetargetRequest> replans_;
+};
+
+}  // namespace retarget::executor_node

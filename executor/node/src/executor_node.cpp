@@ -1,0 +1,177 @@
+#include "retarget/executor_node/executor_node.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <thread>
+
+namespace retarget::executor_node {
+namespace {
+
+double WallNow() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+std::map<std::string, core::Vehicle> Vehicles(const config::Fleet& fleet) {
+  std::map<std::string, core::Vehicle> vehicles;
+  for (const auto& v : fleet.vehicles) vehicles[v.id] = v.vehicle;
+  return vehicles;
+}
+
+executor::Schedule FromMessage(const msg::TorqueSchedule& m) {
+  executor::Schedule s;
+  s.vehicle_id = m.vehicle_id();
+  s.request_id = m.request_id();
+  s.optimal = m.optimal();
+  s.reason = m.reason().to_string();
+  s.target = core::Target{m.target_angle_rad(), m.target_distance()};
+  s.initial_state = core::State(m.initial_state()[0], m.initial_state()[1], m.initial_state()[2], m.initial_state()[3]);
+  s.plan_start_sim_time = m.plan_start_sim_time();
+  s.final_time = m.final_time();
+  for (const auto& seg : m.segments()) s.segments.push_back({seg.start_time(), seg.end_time(), seg.u1(), seg.u2()});
+  return s;
+}
+
+msg::RetargetState ToMessageState(executor::RequestState state) {
+  switch (state) {
+    case executor::RequestState::kExecuting: return msg::RetargetState::EXECUTING;
+    case executor::RequestState::kCompleted: return msg::RetargetState::COMPLETED;
+    case executor::RequestState::kAborted: return msg::RetargetState::ABORTED;
+  }
+  return msg::RetargetState::ABORTED;
+}
+
+}  // namespace
+
+NodeOptions LoadNodeOptions(const config::Settings& s) {
+  NodeOptions o;
+  executor::ExecutorOptions& e = o.executor;
+  e.lead_time = s.GetDouble("lead_time", e.lead_time);
+  e.drift_angle_tolerance_rad = s.GetDouble("drift.angle_tolerance_rad", e.drift_angle_tolerance_rad);
+  e.drift_rate_tolerance = s.GetDouble("drift.rate_tolerance", e.drift_rate_tolerance);
+  e.max_replans = s.GetInt("max_replans", e.max_replans);
+  e.completion_pointing_tolerance_rad =
+      s.GetDouble("completion.pointing_tolerance_rad", e.completion_pointing_tolerance_rad);
+  e.completion_rate_tolerance = s.GetDouble("completion.rate_tolerance", e.completion_rate_tolerance);
+  e.settle_time = s.GetDouble("completion.settle_time", e.settle_time);
+  e.telemetry_timeout_s = s.GetDouble("telemetry_timeout_s", e.telemetry_timeout_s);
+  e.replan_timeout_s = s.GetDouble("replan_timeout_s", e.replan_timeout_s);
+  e.prediction_step = s.GetDouble("prediction_step", e.prediction_step);
+  o.loop_period_s = s.GetDoubleInRange("loop_period_s", o.loop_period_s, 1e-4, 1.0);
+  std::string error;
+  if (!e.IsValid(&error)) throw config::ConfigError(s.origin() + ": " + error);
+  return o;
+}
+
+ExecutorNode::ExecutorNode(dds::Participant& participant, const config::Fleet& fleet, NodeOptions options)
+    : options_(options),
+      executor_(Vehicles(fleet), options.executor),
+      schedules_(participant, [] {
+        // A schedule published before this executor started is not ours to execute.
+        dds::ReaderOptions<msg::TorqueSchedule> o;
+        o.receive_durable_history = false;
+        return o;
+      }()),
+      telemetry_(participant),
+      statuses_(participant, [] {
+        dds::ReaderOptions<msg::RetargetStatus> o;
+        o.receive_durable_history = false;
+        return o;
+      }()),
+      requests_(participant, [] {
+        dds::ReaderOptions<msg::RetargetRequest> o;
+        o.receive_durable_history = false;
+        return o;
+      }()),
+      commands_(participant),
+      status_(participant),
+      replans_(participant) {}
+
+void ExecutorNode::Publish(executor::Outputs outputs) {
+  for (const executor::Command& c : outputs.commands) {
+    msg::TorqueCommand m;
+    m.vehicle_id(c.vehicle_id);
+    m.command_id(c.command_id);
+    m.request_id(c.request_id);
+    m.stamp_s(WallNow());
+    m.target_angle_rad(c.target.angle_rad);
+    m.target_distance(c.target.distance);
+    m.hold(c.hold);
+    for (const core::TorqueSegment& seg : c.segments) {
+      msg::TorqueSegment s;
+      s.start_time(seg.start_time);
+      s.end_time(seg.end_time);
+      s.u1(seg.u1);
+      s.u2(seg.u2);
+      m.segments().push_back(s);
+    }
+    commands_.Write(m);
+  }
+  for (const executor::ReplanRequest& r : outputs.replans) {
+    msg::RetargetRequest m;
+    m.vehicle_id(r.vehicle_id);
+    m.request_id(r.request_id);
+    m.stamp_s(WallNow());
+    m.target_angle_rad(r.target.angle_rad);
+    m.target_distance(r.target.distance);
+    m.initial_state(msg::InitialState::FROM_CURRENT);
+    m.replaces_request_id(r.replaces_request_id);
+    replans_.Write(m);
+  }
+  for (const executor::StatusUpdate& u : outputs.statuses) {
+    msg::RetargetStatus m;
+    m.vehicle_id(u.vehicle_id);
+    m.request_id(u.request_id);
+    m.command_id(u.command_id);
+    m.stamp_s(WallNow());
+    m.source("executor");
+    m.state(ToMessageState(u.state));
+    m.reason(u.reason);
+    m.planned_time(u.planned_time);
+    m.achieved_time(u.achieved_time);
+    m.pointing_error_rad(u.pointing_error_rad);
+    m.replan_count(u.replan_count);
+    status_.Write(m);
+    std::printf("executor: %s request %llu: %s: %s\n", u.vehicle_id.c_str(),
+                static_cast<unsigned long long>(u.request_id), executor::RequestStateName(u.state),
+                u.reason.c_str());
+  }
+  std::fflush(stdout);
+}
+
+void ExecutorNode::Run(const std::function<bool()>& keep_running) {
+  std::printf("executor: ready\n");
+  std::fflush(stdout);
+  const auto period = std::chrono::duration<double>(options_.loop_period_s);
+  while (keep_running()) {
+    const auto next = std::chrono::steady_clock::now() + period;
+    const double now = WallNow();
+    for (const msg::RetargetRequest& r : requests_.TakeAll()) {
+      if (r.replaces_request_id() == 0 && !executor::Executor::IsReplanId(r.request_id())) {
+        Publish(executor_.OnOperatorRequest(r.vehicle_id(), r.request_id(), now));
+      }
+    }
+    for (const msg::Telemetry& t : telemetry_.TakeAll()) {
+      executor::TelemetrySample sample;
+      sample.vehicle_id = t.vehicle_id();
+      sample.sim_time = t.sim_time();
+      sample.state = core::State(t.state()[0], t.state()[1], t.state()[2], t.state()[3]);
+      Publish(executor_.OnTelemetry(sample, now));
+    }
+    for (const msg::TorqueSchedule& s : schedules_.TakeAll()) Publish(executor_.OnSchedule(FromMessage(s), now));
+    for (const msg::RetargetStatus& s : statuses_.TakeAll()) {
+      const std::string source = s.source();
+      if (source == "planner" && (s.state() == msg::RetargetState::PLAN_FAILED ||
+                                  s.state() == msg::RetargetState::REJECTED)) {
+        Publish(executor_.OnPlannerFailure(s.vehicle_id(), s.request_id(), s.reason().to_string(), now));
+      } else if (source == "plant_sim" && s.command_id() != 0 &&
+                 (s.state() == msg::RetargetState::REJECTED || s.state() == msg::RetargetState::ABORTED)) {
+        Publish(executor_.OnPlantRefusal(s.vehicle_id(), s.command_id(), s.reason().to_string(), now));
+      }
+    }
+    Publish(executor_.Tick(now));
+    std::this_thread::sleep_until(next);
+  }
+}
+
+}  // namespace retarget::executor_node
