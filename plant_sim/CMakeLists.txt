@@ -7,10 +7,11 @@
 add_library(retarget_sim
   src/vehicle_simulator.cpp
   src/plant_simulation.cpp
+  src/settings.cpp
 )
 target_include_directories(retarget_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(retarget_sim
-  PUBLIC retarget_core
+  PUBLIC retarget_core retarget_config
   PRIVATE
     SUNDIALS::cvode_shared
     SUNDIALS::nvecserial_shared
@@ -23,8 +24,11 @@ if(BUILD_TESTING)
   add_executable(retarget_sim_test
     tests/vehicle_simulator_test.cpp
     tests/plant_simulation_test.cpp
+    tests/settings_test.cpp
   )
   target_link_libraries(retarget_sim_test PRIVATE retarget_sim GTest::gtest_main)
+  target_compile_definitions(retarget_sim_test PRIVATE
+    RETARGET_SOURCE_CONFIG_DIR="${RETARGET_CONFIG_DIR}")
   add_test(NAME plant_sim.simulator COMMAND retarget_sim_test)
   set_tests_properties(plant_sim.simulator PROPERTIES LABELS unit TIMEOUT 60)
 endif()

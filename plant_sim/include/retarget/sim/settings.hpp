@@ -1,0 +1,38 @@
+// The plant simulator's settings file, config/plant_sim.yaml, read through the shared
+// retarget_config Settings (dotted keys; every error names the file and the key).
+#pragma once
+
+#include "retarget/common/config.hpp"
+#include "retarget/sim/vehicle_simulator.hpp"
+
+#include <string>
+
+namespace retarget::sim {
+
+/// Everything config/plant_sim.yaml sets; a key absent from the file keeps the default here.
+struct PlantSimSettings {
+  /// Simulation time units per wall second (key real_time_factor), in (0, 1e6].
+  double real_time_factor = 1.0;
+  /// Never sleep: simulation time runs as fast as the CPU allows (key as_fast_as_possible).
+  /// For benchmarks; a client cannot then time-tag commands against telemetry.
+  bool as_fast_as_possible = false;
+  /// Telemetry samples per simulation time unit (key telemetry.rate_hz), in (0, 10000].
+  double telemetry_rate_hz = 100.0;
+  /// Keys integrator.method ("adams" | "bdf"), integrator.relative_tolerance,
+  /// integrator.absolute_tolerance, integrator.max_steps_per_advance,
+  /// integrator.max_step_size.
+  IntegratorOptions integrator;
+  /// Keys commands.max_segments, commands.max_horizon.
+  CommandLimits limits;
+  /// Wall seconds after which the process exits by itself; 0 = until SIGINT/SIGTERM
+  /// (key run.duration_s).
+  double duration_s = 0.0;
+  /// Fleet file name within the config directory (key fleet_file).
+  std::string fleet_file = "vehicles.yaml";
+};
+
+/// Reads the settings; absent keys keep their defaults. Throws config::ConfigError naming
+/// the file and key of a value of the wrong type or out of range.
+PlantSimSettings LoadPlantSimSettings(const config::Settings& settings);
+
+}  // namespace retarget::sim

@@ -1,0 +1,76 @@
+// Tests of config/plant_sim.yaml loading: the shipped file and the shipped fleet are
+// usable as they are; bad values are refused naming the file and the key.
+#include "retarget/sim/plant_simulation.hpp"
+#include "retarget/sim/settings.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace retarget::sim {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(PlantSimSettingsTest, ShippedFileAndFleetLoad) {
+  const std::string dir = RETARGET_SOURCE_CONFIG_DIR;
+  const PlantSimSettings s =
+      LoadPlantSimSettings(config::Settings::Load(config::ConfigPath(dir, "plant_sim.yaml")));
+  EXPECT_EQ(s.real_time_factor, 1.0);
+  EXPECT_FALSE(s.as_fast_as_possible);
+  EXPECT_EQ(s.telemetry_rate_hz, 100.0);
+  EXPECT_EQ(s.integrator.method, IntegratorOptions::Method::kAdams);
+  EXPECT_EQ(s.integrator.relative_tolerance, 1e-11);
+  EXPECT_EQ(s.integrator.absolute_tolerance, 1e-12);
+  EXPECT_EQ(s.limits.max_segments, 64u);
+  EXPECT_EQ(s.limits.max_horizon, 10000.0);
+  EXPECT_EQ(s.duration_s, 0.0);
+
+  const config::Fleet fleet = config::LoadFleet(config::ConfigPath(dir, s.fleet_file));
+  PlantSimulation plant(s.integrator, s.limits);
+  for (const config::VehicleConfig& v : fleet.vehicles) {
+    plant.AddVehicle(v.id, v.vehicle, v.initial_state);
+  }
+  ASSERT_EQ(plant.size(), 4u);
+  EXPECT_EQ(plant.vehicle(plant.IndexOf("sc-a")).vehicle().model, core::Model::A);
+  EXPECT_EQ(plant.vehicle(plant.IndexOf("sc-b")).vehicle().model, core::Model::B);
+  EXPECT_EQ(plant.vehicle(plant.IndexOf("sc-c")).vehicle().model, core::Model::C);
+  EXPECT_EQ(plant.vehicle(plant.IndexOf("sc-d")).vehicle().model, core::Model::D);
+}
+
+TEST(PlantSimSettingsTest, EmptyFileGivesDefaults) {
+  const PlantSimSettings s = LoadPlantSimSettings(config::Settings::Parse("", "empty.yaml"));
+  EXPECT_EQ(s.real_time_factor, 1.0);
+  EXPECT_EQ(s.fleet_file, "vehicles.yaml");
+}
+
+std::string ErrorOf(const std::string& yaml) {
+  try {
+    LoadPlantSimSettings(config::Settings::Parse(yaml, "plant_sim.yaml"));
+  } catch (const config::ConfigError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(PlantSimSettingsTest, BadValuesNameFileAndKey) {
+  EXPECT_THAT(ErrorOf("real_time_factor: -1"), HasSubstr("plant_sim.yaml: real_time_factor: must be in"));
+  EXPECT_THAT(ErrorOf("telemetry: {rate_hz: fast}"),
+              HasSubstr("plant_sim.yaml: telemetry.rate_hz: expected a number, got 'fast'"));
+  EXPECT_THAT(ErrorOf("integrator: {method: rk4}"),
+              HasSubstr("plant_sim.yaml: integrator.method: unknown integration method 'rk4'"));
+  EXPECT_THAT(ErrorOf("integrator: {relative_tolerance: 0}"),
+              HasSubstr("plant_sim.yaml: integrator.relative_tolerance: must be in"));
+  EXPECT_THAT(ErrorOf("integrator: {max_steps_per_advance: 0}"),
+              HasSubstr("plant_sim.yaml: integrator.max_steps_per_advance: must be >= 1, got 0"));
+  EXPECT_THAT(ErrorOf("commands: {max_segments: 0}"),
+              HasSubstr("plant_sim.yaml: commands.max_segments: must be >= 1, got 0"));
+  EXPECT_THAT(ErrorOf("run: {duration_s: -2}"), HasSubstr("plant_sim.yaml: run.duration_s: must be in"));
+  EXPECT_THAT(ErrorOf("as_fast_as_possible: maybe"),
+              HasSubstr("plant_sim.yaml: as_fast_as_possible: expected true or false"));
+  EXPECT_THAT(ErrorOf("fleet_file: ''"), HasSubstr("plant_sim.yaml: fleet_file: must not be empty"));
+}
+
+}  // namespace
+}  // namespace retarget::sim
