@@ -2,7 +2,6 @@
 #   offline/  plan, sweep: the planner library alone, no DDS (owned with planner/)
 #   online/   up, request, echo, record: talk to the running processes over DDS
 #   plot/     Python (Debian's /usr/bin/python3 with matplotlib) figures drawn from CSV
-set(RETARGET_TOOL_SOURCES retarget_main.cpp)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/offline/CMakeLists.txt)
   add_subdirectory(offline)
 endif()
@@ -19,4 +18,6 @@ endif()
 if(TARGET retarget_cli_online)
   target_link_libraries(retarget PRIVATE retarget_cli_online)
   target_compile_definitions(retarget PRIVATE RETARGET_HAVE_ONLINE_COMMANDS=1)
+  # `retarget up` starts these.
+  add_dependencies(retarget plant_sim planner executor)
 endif()

@@ -1,0 +1,157 @@
+#include "online_common.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+
+namespace retarget::tools {
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+
+void OnSignal(int) { g_interrupted = true; }
+
+std::string Fixed(double v, int digits) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", digits, v);
+  return buffer;
+}
+
+nlohmann::json JsonNumber(double v) {
+  // JSON has no infinity or NaN: write them as strings.
+  if (std::isfinite(v)) return v;
+  if (std::isnan(v)) return "nan";
+  return v > 0 ? "inf" : "-inf";
+}
+
+}  // namespace
+
+void BusOptions::AddTo(CLI::App* command) {
+  if (const char* env = std::getenv("RETARGET_DOMAIN_ID")) domain_id = std::atoi(env);
+  config_dir = dds::DefaultConfigDir();
+  command->add_option("--domain-id", domain_id, "DDS domain id (default $RETARGET_DOMAIN_ID or 0)")
+      ->check(CLI::Range(0, dds::kMaxDomainId));
+  command->add_option("--config", config_dir, "config folder holding dds_profiles.xml and vehicles.yaml")
+      ->check(CLI::ExistingDirectory);
+}
+
+std::unique_ptr<dds::Participant> BusOptions::Connect(const std::string& name) const {
+  dds::ParticipantOptions options;
+  options.domain_id = domain_id;
+  options.profiles_file = dds::ProfilesFileIn(config_dir);
+  options.name = name;
+  return std::make_unique<dds::Participant>(options);
+}
+
+double WallNow() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+const char* StateName(msg::RetargetState state) {
+  switch (state) {
+    case msg::RetargetState::RECEIVED: return "received";
+    case msg::RetargetState::REJECTED: return "rejected";
+    case msg::RetargetState::PLANNED: return "planned";
+    case msg::RetargetState::PLAN_FAILED: return "plan_failed";
+    case msg::RetargetState::EXECUTING: return "executing";
+    case msg::RetargetState::COMPLETED: return "completed";
+    case msg::RetargetState::ABORTED: return "aborted";
+  }
+  return "unknown";
+}
+
+bool IsFinal(msg::RetargetState state) {
+  return state == msg::RetargetState::REJECTED || state == msg::RetargetState::PLAN_FAILED ||
+         state == msg::RetargetState::COMPLETED || state == msg::RetargetState::ABORTED;
+}
+
+std::string Describe(const msg::Telemetry& t) {
+  std::ostringstream out;
+  out << t.vehicle_id() << " t=" << Fixed(t.sim_time(), 3) << " x=[" << Fixed(t.state()[0], 5) << ", "
+      << Fixed(t.state()[1], 5) << ", " << Fixed(t.state()[2], 5) << ", " << Fixed(t.state()[3], 5) << "] u=["
+      << Fixed(t.applied_u()[0], 2) << ", " << Fixed(t.applied_u()[1], 2) << "] err=" << t.pointing_error_rad()
+      << " rad";
+  if (t.holding_torque_exceeds_limit()) out << " HOLDING TORQUE OVER LIMIT";
+  return out.str();
+}
+
+std::string Describe(const msg::RetargetStatus& s) {
+  std::ostringstream out;
+  out << s.vehicle_id() << " request " << s.request_id() << " [" << s.source() << "] " << StateName(s.state())
+      << ": " << s.reason().c_str();
+  return out.str();
+}
+
+std::string Describe(const msg::TorqueSchedule& s) {
+  std::ostringstream out;
+  out << s.vehicle_id() << " request " << s.request_id() << " model " << s.model() << " " << s.status()
+      << " t_f=" << Fixed(s.final_time(), 6) << " u1 switches " << s.u1_switch_times().size() << ", u2 switches "
+      << s.u2_switch_times().size() << ", residual " << s.boundary_residual() << ", solved in "
+      << Fixed(s.solve_time_ms(), 2) << " ms";
+  return out.str();
+}
+
+std::string ToJson(const msg::Telemetry& t) {
+  nlohmann::json j;
+  j["vehicle"] = t.vehicle_id();
+  j["sim_time"] = t.sim_time();
+  j["model"] = t.model();
+  j["state"] = {t.state()[0], t.state()[1], t.state()[2], t.state()[3]};
+  j["applied_u"] = {t.applied_u()[0], t.applied_u()[1]};
+  j["holding_torque"] = {t.holding_torque()[0], t.holding_torque()[1]};
+  j["holding_torque_exceeds_limit"] = t.holding_torque_exceeds_limit();
+  j["active_request_id"] = t.active_request_id();
+  j["pointing_error_rad"] = t.pointing_error_rad();
+  return j.dump();
+}
+
+std::string ToJson(const msg::RetargetStatus& s) {
+  nlohmann::json j;
+  j["vehicle"] = s.vehicle_id();
+  j["request_id"] = s.request_id();
+  j["source"] = s.source();
+  j["state"] = StateName(s.state());
+  j["reason"] = s.reason().to_string();
+  j["planned_time"] = s.planned_time();
+  j["achieved_time"] = s.achieved_time();
+  j["pointing_error_rad"] = s.pointing_error_rad();
+  j["replan_count"] = s.replan_count();
+  return j.dump();
+}
+
+std::string ToJson(const msg::TorqueSchedule& s) {
+  nlohmann::json j;
+  j["vehicle"] = s.vehicle_id();
+  j["request_id"] = s.request_id();
+  j["optimal"] = s.optimal();
+  j["status"] = s.status();
+  j["model"] = s.model();
+  j["target_angle_rad"] = s.target_angle_rad();
+  j["target_distance"] = JsonNumber(s.target_distance());
+  j["tf"] = s.final_time();
+  j["plan_start_sim_time"] = s.plan_start_sim_time();
+  j["u1_switch_times"] = s.u1_switch_times();
+  j["u2_switch_times"] = s.u2_switch_times();
+  nlohmann::json segments = nlohmann::json::array();
+  for (const auto& seg : s.segments()) segments.push_back({seg.start_time(), seg.end_time(), seg.u1(), seg.u2()});
+  j["segments"] = segments;
+  j["boundary_residual"] = s.boundary_residual();
+  j["hamiltonian_max_abs"] = s.hamiltonian_max_abs();
+  j["solve_time_ms"] = s.solve_time_ms();
+  return j.dump();
+}
+
+void InstallInterruptHandlers() {
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+}
+
+bool Interrupted() { return g_interrupted.load(); }
+
+}  // namespace retarget::tools

@@ -1,0 +1,46 @@
+// Helpers shared by the online subcommands: DDS options, message formatting.
+#pragma once
+
+#include "retarget/dds/participant.hpp"
+#include "retarget/dds/topics.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <memory>
+#include <string>
+
+namespace retarget::tools {
+
+/// --domain-id and --config, shared by every subcommand that talks DDS.
+struct BusOptions {
+  int domain_id = 0;
+  std::string config_dir;
+  /// Adds the two options to `command`. The domain defaults to $RETARGET_DOMAIN_ID or 0.
+  void AddTo(CLI::App* command);
+  /// Creates the participant; throws dds::DdsError with a message naming the problem.
+  std::unique_ptr<dds::Participant> Connect(const std::string& name) const;
+};
+
+/// Wall clock, seconds since the Unix epoch.
+double WallNow();
+
+/// "received", "rejected", ... (msg::RetargetState).
+const char* StateName(msg::RetargetState state);
+/// True for the states after which a request changes no more.
+bool IsFinal(msg::RetargetState state);
+
+/// One line each, for `echo` and progress output.
+std::string Describe(const msg::Telemetry& t);
+std::string Describe(const msg::RetargetStatus& s);
+std::string Describe(const msg::TorqueSchedule& s);
+
+/// JSON lines for `echo --json`.
+std::string ToJson(const msg::Telemetry& t);
+std::string ToJson(const msg::RetargetStatus& s);
+std::string ToJson(const msg::TorqueSchedule& s);
+
+/// Installs SIGINT/SIGTERM handlers that set a flag read by Interrupted().
+void InstallInterruptHandlers();
+bool Interrupted();
+
+}  // namespace retarget::tools

@@ -1,0 +1,55 @@
+// retarget plot: draw a CSV written by `retarget record` with Debian's matplotlib.
+#include "online_commands.hpp"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <vector>
+
+namespace retarget::tools {
+namespace {
+
+struct PlotArgs {
+  std::string csv;
+  std::string out;
+  std::string vehicle;
+};
+
+int RunPlot(const PlotArgs& args) {
+  // Debian's python3 has numpy and matplotlib (python3-matplotlib); the python3 first on
+  // PATH may be another one.
+  const std::string python = "/usr/bin/python3";
+  std::vector<std::string> argv = {python, RETARGET_PLOT_SCRIPT, args.csv, "--out", args.out};
+  if (!args.vehicle.empty()) {
+    argv.push_back("--vehicle");
+    argv.push_back(args.vehicle);
+  }
+  std::vector<char*> raw;
+  for (auto& a : argv) raw.push_back(a.data());
+  raw.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execv(python.c_str(), raw.data());
+    std::perror("retarget plot: cannot run /usr/bin/python3 (install python3-matplotlib)");
+    _exit(127);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 1;
+}
+
+}  // namespace
+
+void AddPlotCommand(CLI::App& app, int& exit_code) {
+  auto args = std::make_shared<PlotArgs>();
+  CLI::App* cmd = app.add_subcommand("plot", "plot a recorded CSV: controls and states against time");
+  cmd->add_option("csv", args->csv, "CSV written by `retarget record`")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", args->out, "PNG file to write")->required();
+  cmd->add_option("--vehicle", args->vehicle, "vehicle to plot (default: the first recorded)");
+  cmd->callback([args, &exit_code] { exit_code = RunPlot(*args); });
+}
+
+}  // namespace retarget::tools

@@ -1,0 +1,134 @@
+// retarget record: write telemetry, torque commands, schedules and status to one CSV file.
+//
+// Columns: kind, vehicle, sim_time, x1, x2, x3, x4, u1, u2, pointing_error_rad,
+//          request_id, command_id, detail
+//   kind = telemetry: one measured sample
+//   kind = segment:   one commanded torque segment: sim_time = start, detail = end time, u1, u2
+//   kind = schedule:  the plan: sim_time = t_f, detail = "u1 switches ...; u2 switches ..."
+//   kind = status:    a lifecycle report: detail = "state: reason"
+#include "online_common.hpp"
+#include "online_commands.hpp"
+
+#include "retarget/dds/reader.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
+namespace retarget::tools {
+namespace {
+
+struct RecordArgs {
+  BusOptions bus;
+  std::string out;
+  std::string vehicle;
+  double duration_s = 0.0;
+  bool until_final = false;
+};
+
+std::string Quote(const std::string& s) {
+  std::string q = "\"";
+  for (char c : s) q += (c == '"') ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+int RunRecord(const RecordArgs& args) {
+  InstallInterruptHandlers();
+  std::ofstream out(args.out);
+  if (!out) {
+    std::cerr << "retarget record: cannot write " << args.out << "\n";
+    return 2;
+  }
+  std::unique_ptr<dds::Participant> participant;
+  try {
+    participant = args.bus.Connect("retarget-record");
+  } catch (const std::exception& e) {
+    std::cerr << "retarget record: cannot join DDS domain " << args.bus.domain_id << ": " << e.what() << "\n";
+    return 2;
+  }
+  auto filter = [&](auto& options) {
+    if (!args.vehicle.empty()) options.vehicle_ids = {args.vehicle};
+    options.receive_durable_history = false;
+  };
+  dds::ReaderOptions<msg::Telemetry> to;
+  filter(to);
+  dds::ReaderOptions<msg::TorqueCommand> co;
+  filter(co);
+  dds::ReaderOptions<msg::TorqueSchedule> so;
+  filter(so);
+  dds::ReaderOptions<msg::RetargetStatus> sto;
+  filter(sto);
+  dds::Reader<msg::Telemetry> telemetry(*participant, to);
+  dds::Reader<msg::TorqueCommand> commands(*participant, co);
+  dds::Reader<msg::TorqueSchedule> schedules(*participant, so);
+  dds::Reader<msg::RetargetStatus> statuses(*participant, sto);
+
+  out << "kind,vehicle,sim_time,x1,x2,x3,x4,u1,u2,pointing_error_rad,request_id,command_id,detail\n";
+  out.precision(17);
+  std::fprintf(stderr, "recording to %s (Ctrl-C to stop)\n", args.out.c_str());
+  const auto start = std::chrono::steady_clock::now();
+  long rows = 0;
+  bool finished = false;
+  while (!Interrupted() && !finished) {
+    if (args.duration_s > 0 &&
+        std::chrono::steady_clock::now() - start > std::chrono::duration<double>(args.duration_s)) {
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    for (const auto& t : telemetry.TakeAll()) {
+      out << "telemetry," << t.vehicle_id() << "," << t.sim_time() << "," << t.state()[0] << "," << t.state()[1]
+          << "," << t.state()[2] << "," << t.state()[3] << "," << t.applied_u()[0] << "," << t.applied_u()[1] << ","
+          << t.pointing_error_rad() << "," << t.active_request_id() << "," << t.active_command_id() << ",\n";
+      ++rows;
+    }
+    for (const auto& c : commands.TakeAll()) {
+      if (c.hold()) {
+        out << "segment," << c.vehicle_id() << ",,,,,,0,0,," << c.request_id() << "," << c.command_id()
+            << ",hold\n";
+      }
+      for (const auto& s : c.segments()) {
+        out << "segment," << c.vehicle_id() << "," << s.start_time() << ",,,,," << s.u1() << "," << s.u2() << ",,"
+            << c.request_id() << "," << c.command_id() << "," << s.end_time() << "\n";
+      }
+      ++rows;
+    }
+    for (const auto& s : schedules.TakeAll()) {
+      std::ostringstream d;
+      d << "u1 switches";
+      for (double t : s.u1_switch_times()) d << " " << t;
+      d << "; u2 switches";
+      for (double t : s.u2_switch_times()) d << " " << t;
+      out << "schedule," << s.vehicle_id() << "," << s.final_time() << ",,,,,,,," << s.request_id() << ",,"
+          << Quote(d.str()) << "\n";
+      ++rows;
+    }
+    for (const auto& s : statuses.TakeAll()) {
+      out << "status," << s.vehicle_id() << ",,,,,,,," << s.pointing_error_rad() << "," << s.request_id() << ","
+          << s.command_id() << "," << Quote(std::string(StateName(s.state())) + ": " + s.reason().to_string())
+          << "\n";
+      ++rows;
+      if (args.until_final && s.source() == "executor" && IsFinal(s.state())) finished = true;
+    }
+    out.flush();
+  }
+  std::fprintf(stderr, "recorded %ld rows to %s\n", rows, args.out.c_str());
+  return rows > 0 ? 0 : 1;
+}
+
+}  // namespace
+
+void AddRecordCommand(CLI::App& app, int& exit_code) {
+  auto args = std::make_shared<RecordArgs>();
+  CLI::App* cmd = app.add_subcommand("record", "record telemetry, commands, schedules and status to CSV");
+  args->bus.AddTo(cmd);
+  cmd->add_option("--out", args->out, "CSV file to write")->required();
+  cmd->add_option("--vehicle", args->vehicle, "only this vehicle");
+  cmd->add_option("--duration", args->duration_s, "stop after S seconds");
+  cmd->add_flag("--until-final", args->until_final, "stop when the executor reports completed or aborted");
+  cmd->callback([args, &exit_code] { exit_code = RunRecord(*args); });
+}
+
+}  // namespace retarget::tools

@@ -1,0 +1,187 @@
+// retarget request: send one retarget request and (with --wait) follow it to the end.
+#include "online_common.hpp"
+#include "online_commands.hpp"
+
+#include "retarget/dds/reader.hpp"
+#include "retarget/dds/writer.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+#include <optional>
+#include <thread>
+
+namespace retarget::tools {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct RequestArgs {
+  BusOptions bus;
+  std::string vehicle;
+  double psi_deg = std::numeric_limits<double>::quiet_NaN();
+  double distance = 100.0;
+  bool from_current = false;
+  std::uint64_t request_id = 0;
+  bool wait = false;
+  bool json = false;
+  double timeout_s = 60.0;
+  double discovery_timeout_s = 5.0;
+};
+
+nlohmann::json Number(double v) {
+  if (std::isfinite(v)) return v;
+  return std::isnan(v) ? nlohmann::json("nan") : nlohmann::json(v > 0 ? "inf" : "-inf");
+}
+
+int RunRequest(const RequestArgs& args) {
+  InstallInterruptHandlers();
+  std::unique_ptr<dds::Participant> participant;
+  try {
+    participant = args.bus.Connect("retarget-request");
+  } catch (const std::exception& e) {
+    std::cerr << "retarget request: cannot join DDS domain " << args.bus.domain_id << ": " << e.what() << "\n";
+    return 2;
+  }
+  dds::Writer<msg::RetargetRequest> writer(*participant);
+  dds::ReaderOptions<msg::RetargetStatus> status_options;
+  status_options.vehicle_ids = {args.vehicle};
+  status_options.receive_durable_history = false;
+  dds::Reader<msg::RetargetStatus> statuses(*participant, status_options);
+  dds::ReaderOptions<msg::TorqueSchedule> schedule_options;
+  schedule_options.vehicle_ids = {args.vehicle};
+  schedule_options.receive_durable_history = false;
+  dds::Reader<msg::TorqueSchedule> schedules(*participant, schedule_options);
+
+  if (!writer.WaitForReaders(1, std::chrono::duration<double>(args.discovery_timeout_s))) {
+    std::cerr << "retarget request: no planner found on DDS domain " << args.bus.domain_id << " within "
+              << args.discovery_timeout_s << " s; start the system with `retarget up --domain-id "
+              << args.bus.domain_id << "` (or pass the domain it runs on)\n";
+    return 3;
+  }
+  // The readers must be matched to the planner's and executor's writers before the request
+  // goes out, or the first statuses could be missed (they are not replayed: volatile).
+  statuses.WaitForWriters(1, std::chrono::duration<double>(args.discovery_timeout_s));
+  schedules.WaitForWriters(1, std::chrono::duration<double>(args.discovery_timeout_s));
+
+  const std::uint64_t request_id =
+      args.request_id != 0 ? args.request_id
+                           : static_cast<std::uint64_t>(WallNow() * 1e6);  // unique per vehicle in practice
+  msg::RetargetRequest request;
+  request.vehicle_id(args.vehicle);
+  request.request_id(request_id);
+  request.stamp_s(WallNow());
+  request.target_angle_rad(args.psi_deg * kPi / 180.0);
+  request.target_distance(args.distance);
+  request.initial_state(args.from_current ? msg::InitialState::FROM_CURRENT : msg::InitialState::FROM_REST);
+  request.replaces_request_id(0);
+  if (!writer.Write(request)) {
+    std::cerr << "retarget request: DDS refused to publish the request\n";
+    return 2;
+  }
+  if (!args.json) {
+    std::fprintf(stderr, "request %llu sent to %s: Psi = %g deg, R = %g\n",
+                 static_cast<unsigned long long>(request_id), args.vehicle.c_str(), args.psi_deg, args.distance);
+  }
+
+  std::optional<msg::TorqueSchedule> schedule;
+  std::optional<msg::RetargetStatus> last;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(args.timeout_s);
+  bool done = false;
+  while (!done && !Interrupted() && std::chrono::steady_clock::now() < deadline) {
+    for (const msg::TorqueSchedule& s : schedules.TakeAll()) {
+      if (s.request_id() == request_id) schedule = s;
+    }
+    std::optional<msg::RetargetStatus> s = statuses.WaitFor(std::chrono::milliseconds(20));
+    if (!s || s->request_id() != request_id) continue;
+    last = *s;
+    if (!args.json) std::fprintf(stderr, "  %-11s %s\n", StateName(s->state()), s->reason().c_str());
+    // Without --wait, the planner's acknowledgement ends the command.
+    const bool acknowledged = s->state() == msg::RetargetState::RECEIVED;
+    done = IsFinal(s->state()) || (!args.wait && acknowledged);
+  }
+  for (const msg::TorqueSchedule& s : schedules.TakeAll()) {
+    if (s.request_id() == request_id) schedule = s;
+  }
+
+  std::string state = last ? StateName(last->state()) : "no_answer";
+  std::string reason;
+  if (!last) {
+    reason = Interrupted() ? "interrupted" : "no status within " + std::to_string(args.timeout_s) + " s";
+  } else {
+    reason = last->reason().to_string();
+  }
+  if (!done && last && !Interrupted()) {
+    state = "timeout";
+    reason = "request still " + std::string(StateName(last->state())) + " after " +
+             std::to_string(args.timeout_s) + " s: " + reason;
+  }
+  const double tf_planned = schedule ? schedule->final_time() : (last ? last->planned_time() : 0.0);
+  const double executed = last ? last->achieved_time() : 0.0;
+  const double error = last ? last->pointing_error_rad() : std::numeric_limits<double>::quiet_NaN();
+  if (args.json) {
+    nlohmann::json j;
+    j["vehicle"] = args.vehicle;
+    j["request_id"] = request_id;
+    j["state"] = state;
+    j["reason"] = reason;
+    j["tf_planned"] = tf_planned;
+    j["time_executed"] = executed;
+    j["pointing_error_rad"] = Number(error);
+    j["replan_count"] = last ? last->replan_count() : 0;
+    if (schedule) {
+      j["u1_switch_times"] = schedule->u1_switch_times();
+      j["u2_switch_times"] = schedule->u2_switch_times();
+      j["solve_time_ms"] = schedule->solve_time_ms();
+      j["boundary_residual"] = schedule->boundary_residual();
+    }
+    std::cout << j.dump() << std::endl;
+  } else if (args.wait) {
+    std::printf("\nRetarget of %s to Psi = %g deg (R = %g), request %llu\n", args.vehicle.c_str(), args.psi_deg,
+                args.distance, static_cast<unsigned long long>(request_id));
+    std::printf("  outcome            %s: %s\n", state.c_str(), reason.c_str());
+    if (schedule) {
+      std::printf("  planned t_f        %.9f (model %s, solved in %.2f ms, residual %.1e)\n", schedule->final_time(),
+                  schedule->model().c_str(), schedule->solve_time_ms(), schedule->boundary_residual());
+      auto list = [](const std::vector<double>& v) {
+        std::string s;
+        for (double t : v) s += (s.empty() ? "" : ", ") + std::to_string(t);
+        return s.empty() ? std::string("none") : s;
+      };
+      std::printf("  u1 switch times    %s\n", list(schedule->u1_switch_times()).c_str());
+      std::printf("  u2 switch times    %s\n", list(schedule->u2_switch_times()).c_str());
+    }
+    if (state == "completed") {
+      std::printf("  time executed      %.9f\n", executed);
+      std::printf("  pointing error     %.3e rad\n", error);
+      std::printf("  re-plans           %u\n", last->replan_count());
+    }
+  }
+  if (args.wait) return state == "completed" ? 0 : 1;
+  return (state == "received") ? 0 : 1;
+}
+
+}  // namespace
+
+void AddRequestCommand(CLI::App& app, int& exit_code) {
+  auto args = std::make_shared<RequestArgs>();
+  CLI::App* cmd = app.add_subcommand("request", "send a retarget request to the planner");
+  args->bus.AddTo(cmd);
+  cmd->add_option("--vehicle", args->vehicle, "vehicle id, e.g. sc-c")->required();
+  cmd->add_option("--psi-deg", args->psi_deg, "target angle Psi, degrees (any value; the shorter turn is taken)")
+      ->required();
+  cmd->add_option("--distance", args->distance, "target distance R in units of L1 (> 1; 'inf' for a direction)");
+  cmd->add_flag("--from-current", args->from_current,
+                "plan from the vehicle's current (possibly moving) state instead of from rest");
+  cmd->add_option("--request-id", args->request_id, "request id (default: from the clock; unique per vehicle)");
+  cmd->add_flag("--wait", args->wait, "follow the request to completion and print a report; exit 0 only on completed");
+  cmd->add_flag("--json", args->json, "print one JSON object on stdout");
+  cmd->add_option("--timeout", args->timeout_s, "seconds to wait for the outcome")->check(CLI::PositiveNumber);
+  cmd->callback([args, &exit_code] { exit_code = RunRequest(*args); });
+}
+
+}  // namespace retarget::tools
