@@ -22,7 +22,7 @@ struct EchoArgs {
 
 template <class Message>
 int Echo(const EchoArgs& args) {
-  InstallInterruptHandlers();
+  dds::InstallShutdownHandlers();
   std::unique_ptr<dds::Participant> participant;
   try {
     participant = args.bus.Connect("retarget-echo");
@@ -35,7 +35,7 @@ int Echo(const EchoArgs& args) {
   dds::Reader<Message> reader(*participant, options);
   const auto start = std::chrono::steady_clock::now();
   int printed = 0;
-  while (!Interrupted() && (args.count <= 0 || printed < args.count)) {
+  while (!dds::ShutdownRequested() && (args.count <= 0 || printed < args.count)) {
     if (args.duration_s > 0 &&
         std::chrono::steady_clock::now() - start > std::chrono::duration<double>(args.duration_s)) {
       break;

@@ -1,5 +1,7 @@
 #include "online_common.hpp"
 
+#include "retarget/dds/process.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <atomic>
@@ -12,10 +14,6 @@
 
 namespace retarget::tools {
 namespace {
-
-std::atomic<bool> g_interrupted{false};
-
-void OnSignal(int) { g_interrupted = true; }
 
 std::string Fixed(double v, int digits) {
   char buffer[64];
@@ -49,27 +47,7 @@ std::unique_ptr<dds::Participant> BusOptions::Connect(const std::string& name) c
   return std::make_unique<dds::Participant>(options);
 }
 
-double WallNow() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
-const char* StateName(msg::RetargetState state) {
-  switch (state) {
-    case msg::RetargetState::RECEIVED: return "received";
-    case msg::RetargetState::REJECTED: return "rejected";
-    case msg::RetargetState::PLANNED: return "planned";
-    case msg::RetargetState::PLAN_FAILED: return "plan_failed";
-    case msg::RetargetState::EXECUTING: return "executing";
-    case msg::RetargetState::COMPLETED: return "completed";
-    case msg::RetargetState::ABORTED: return "aborted";
-  }
-  return "unknown";
-}
-
-bool IsFinal(msg::RetargetState state) {
-  return state == msg::RetargetState::REJECTED || state == msg::RetargetState::PLAN_FAILED ||
-         state == msg::RetargetState::COMPLETED || state == msg::RetargetState::ABORTED;
-}
+const char* StateName(msg::RetargetState state) { return dds::ToString(state).data(); }
 
 std::string Describe(const msg::Telemetry& t) {
   std::ostringstream out;
@@ -146,12 +124,5 @@ std::string ToJson(const msg::TorqueSchedule& s) {
   j["solve_time_ms"] = s.solve_time_ms();
   return j.dump();
 }
-
-void InstallInterruptHandlers() {
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
-}
-
-bool Interrupted() { return g_interrupted.load(); }
 
 }  // namespace retarget::tools

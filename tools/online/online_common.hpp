@@ -2,6 +2,7 @@
 #pragma once
 
 #include "retarget/dds/participant.hpp"
+#include "retarget/dds/process.hpp"
 #include "retarget/dds/topics.hpp"
 
 #include <CLI/CLI.hpp>
@@ -21,13 +22,8 @@ struct BusOptions {
   std::unique_ptr<dds::Participant> Connect(const std::string& name) const;
 };
 
-/// Wall clock, seconds since the Unix epoch.
-double WallNow();
-
-/// "received", "rejected", ... (msg::RetargetState).
+/// "received", "rejected", ... (dds::ToString of msg::RetargetState, as a C string).
 const char* StateName(msg::RetargetState state);
-/// True for the states after which a request changes no more.
-bool IsFinal(msg::RetargetState state);
 
 /// One line each, for `echo` and progress output.
 std::string Describe(const msg::Telemetry& t);
@@ -38,9 +34,5 @@ std::string Describe(const msg::TorqueSchedule& s);
 std::string ToJson(const msg::Telemetry& t);
 std::string ToJson(const msg::RetargetStatus& s);
 std::string ToJson(const msg::TorqueSchedule& s);
-
-/// Installs SIGINT/SIGTERM handlers that set a flag read by Interrupted().
-void InstallInterruptHandlers();
-bool Interrupted();
 
 }  // namespace retarget::tools

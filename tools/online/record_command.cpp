@@ -36,7 +36,7 @@ std::string Quote(const std::string& s) {
 }
 
 int RunRecord(const RecordArgs& args) {
-  InstallInterruptHandlers();
+  dds::InstallShutdownHandlers();
   std::ofstream out(args.out);
   if (!out) {
     std::cerr << "retarget record: cannot write " << args.out << "\n";
@@ -72,7 +72,7 @@ int RunRecord(const RecordArgs& args) {
   const auto start = std::chrono::steady_clock::now();
   long rows = 0;
   bool finished = false;
-  while (!Interrupted() && !finished) {
+  while (!dds::ShutdownRequested() && !finished) {
     if (args.duration_s > 0 &&
         std::chrono::steady_clock::now() - start > std::chrono::duration<double>(args.duration_s)) {
       break;
@@ -110,7 +110,7 @@ int RunRecord(const RecordArgs& args) {
           << s.command_id() << "," << Quote(std::string(StateName(s.state())) + ": " + s.reason().to_string())
           << "\n";
       ++rows;
-      if (args.until_final && s.source() == "executor" && IsFinal(s.state())) finished = true;
+      if (args.until_final && s.source() == "executor" && dds::IsFinal(s.state())) finished = true;
     }
     out.flush();
   }

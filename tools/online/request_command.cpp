@@ -39,7 +39,7 @@ nlohmann::json Number(double v) {
 }
 
 int RunRequest(const RequestArgs& args) {
-  InstallInterruptHandlers();
+  dds::InstallShutdownHandlers();
   std::unique_ptr<dds::Participant> participant;
   try {
     participant = args.bus.Connect("retarget-request");
@@ -70,11 +70,11 @@ int RunRequest(const RequestArgs& args) {
 
   const std::uint64_t request_id =
       args.request_id != 0 ? args.request_id
-                           : static_cast<std::uint64_t>(WallNow() * 1e6);  // unique per vehicle in practice
+                           : static_cast<std::uint64_t>(dds::WallClockSeconds() * 1e6);  // unique per vehicle in practice
   msg::RetargetRequest request;
   request.vehicle_id(args.vehicle);
   request.request_id(request_id);
-  request.stamp_s(WallNow());
+  request.stamp_s(dds::WallClockSeconds());
   request.target_angle_rad(args.psi_deg * kPi / 180.0);
   request.target_distance(args.distance);
   request.initial_state(args.from_current ? msg::InitialState::FROM_CURRENT : msg::InitialState::FROM_REST);
@@ -92,7 +92,7 @@ int RunRequest(const RequestArgs& args) {
   std::optional<msg::RetargetStatus> last;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(args.timeout_s);
   bool done = false;
-  while (!done && !Interrupted() && std::chrono::steady_clock::now() < deadline) {
+  while (!done && !dds::ShutdownRequested() && std::chrono::steady_clock::now() < deadline) {
     for (const msg::TorqueSchedule& s : schedules.TakeAll()) {
       if (s.request_id() == request_id) schedule = s;
     }
@@ -102,7 +102,7 @@ int RunRequest(const RequestArgs& args) {
     if (!args.json) std::fprintf(stderr, "  %-11s %s\n", StateName(s->state()), s->reason().c_str());
     // Without --wait, the planner's acknowledgement ends the command.
     const bool acknowledged = s->state() == msg::RetargetState::RECEIVED;
-    done = IsFinal(s->state()) || (!args.wait && acknowledged);
+    done = dds::IsFinal(s->state()) || (!args.wait && acknowledged);
   }
   for (const msg::TorqueSchedule& s : schedules.TakeAll()) {
     if (s.request_id() == request_id) schedule = s;
@@ -111,11 +111,11 @@ int RunRequest(const RequestArgs& args) {
   std::string state = last ? StateName(last->state()) : "no_answer";
   std::string reason;
   if (!last) {
-    reason = Interrupted() ? "interrupted" : "no status within " + std::to_string(args.timeout_s) + " s";
+    reason = dds::ShutdownRequested() ? "interrupted" : "no status within " + std::to_string(args.timeout_s) + " s";
   } else {
     reason = last->reason().to_string();
   }
-  if (!done && last && !Interrupted()) {
+  if (!done && last && !dds::ShutdownRequested()) {
     state = "timeout";
     reason = "request still " + std::string(StateName(last->state())) + " after " +
              std::to_string(args.timeout_s) + " s: " + reason;

@@ -122,7 +122,7 @@ struct Child {
 };
 
 int RunUp(const UpArgs& args) {
-  InstallInterruptHandlers();
+  dds::InstallShutdownHandlers();
   const std::string domain = std::to_string(args.bus.domain_id);
   std::vector<std::unique_ptr<Child>> children;
   auto add = [&](const std::string& name, const std::string& binary, std::vector<std::string> extra) {
@@ -147,7 +147,7 @@ int RunUp(const UpArgs& args) {
 
   const auto begin = std::chrono::steady_clock::now();
   bool announced = false;
-  while (result == 0 && !Interrupted()) {
+  while (result == 0 && !dds::ShutdownRequested()) {
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
     for (auto& c : children) {
       if (c->Poll()) {

@@ -1,5 +1,7 @@
 #include "retarget/executor_node/executor_node.hpp"
 
+#include "retarget/dds/process.hpp"
+
 #include <chrono>
 #include <cstdio>
 #include <map>
@@ -7,10 +9,6 @@
 
 namespace retarget::executor_node {
 namespace {
-
-double WallNow() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
 
 std::map<std::string, core::Vehicle> Vehicles(const config::Fleet& fleet) {
   std::map<std::string, core::Vehicle> vehicles;
@@ -93,7 +91,7 @@ void ExecutorNode::Publish(executor::Outputs outputs) {
     m.vehicle_id(c.vehicle_id);
     m.command_id(c.command_id);
     m.request_id(c.request_id);
-    m.stamp_s(WallNow());
+    m.stamp_s(dds::WallClockSeconds());
     m.target_angle_rad(c.target.angle_rad);
     m.target_distance(c.target.distance);
     m.hold(c.hold);
@@ -111,7 +109,7 @@ void ExecutorNode::Publish(executor::Outputs outputs) {
     msg::RetargetRequest m;
     m.vehicle_id(r.vehicle_id);
     m.request_id(r.request_id);
-    m.stamp_s(WallNow());
+    m.stamp_s(dds::WallClockSeconds());
     m.target_angle_rad(r.target.angle_rad);
     m.target_distance(r.target.distance);
     m.initial_state(msg::InitialState::FROM_CURRENT);
@@ -123,7 +121,7 @@ void ExecutorNode::Publish(executor::Outputs outputs) {
     m.vehicle_id(u.vehicle_id);
     m.request_id(u.request_id);
     m.command_id(u.command_id);
-    m.stamp_s(WallNow());
+    m.stamp_s(dds::WallClockSeconds());
     m.source("executor");
     m.state(ToMessageState(u.state));
     m.reason(u.reason);
@@ -145,7 +143,7 @@ void ExecutorNode::Run(const std::function<bool()>& keep_running) {
   const auto period = std::chrono::duration<double>(options_.loop_period_s);
   while (keep_running()) {
     const auto next = std::chrono::steady_clock::now() + period;
-    const double now = WallNow();
+    const double now = dds::WallClockSeconds();
     for (const msg::RetargetRequest& r : requests_.TakeAll()) {
       if (r.replaces_request_id() == 0 && !executor::Executor::IsReplanId(r.request_id())) {
         Publish(executor_.OnOperatorRequest(r.vehicle_id(), r.request_id(), now));

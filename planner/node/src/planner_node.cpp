@@ -1,5 +1,7 @@
 #include "retarget/planner_node/planner_node.hpp"
 
+#include "retarget/dds/process.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -7,10 +9,6 @@
 
 namespace retarget::planner_node {
 namespace {
-
-double WallNow() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
 
 core::State ToState(const std::array<double, 4>& a) { return core::State(a[0], a[1], a[2], a[3]); }
 
@@ -106,7 +104,7 @@ void PlannerNode::PublishStatus(const Request& request, int state, const std::st
   msg::RetargetStatus s;
   s.vehicle_id(request.vehicle_id);
   s.request_id(request.request_id);
-  s.stamp_s(WallNow());
+  s.stamp_s(dds::WallClockSeconds());
   s.source("planner");
   s.state(static_cast<msg::RetargetState>(state));
   s.reason(reason);
@@ -120,7 +118,7 @@ void PlannerNode::Publish(const Request& request, const Answer& answer) {
     msg::TorqueSchedule m;
     m.vehicle_id(request.vehicle_id);
     m.request_id(request.request_id);
-    m.stamp_s(WallNow());
+    m.stamp_s(dds::WallClockSeconds());
     m.request_stamp_s(request.stamp_s);
     m.optimal(p.IsOptimal());
     m.status(std::string(planner::PlanStatusName(p.status)));
@@ -189,7 +187,7 @@ void PlannerNode::Run(const std::function<bool()>& keep_running) {
     std::optional<msg::RetargetRequest> message = requests_.WaitFor(std::chrono::milliseconds(50));
     if (!message) continue;
     const Request request = FromMessage(*message);
-    const Admission admission = service_.Admit(request, WallNow());
+    const Admission admission = service_.Admit(request, dds::WallClockSeconds());
     switch (admission.kind) {
       case Admission::Kind::kNew:
         PublishStatus(request, static_cast<int>(msg::RetargetState::RECEIVED), "planning " + Describe(request), 0.0);
