@@ -8,6 +8,7 @@ add_library(retarget_sim
   src/vehicle_simulator.cpp
   src/plant_simulation.cpp
   src/settings.cpp
+  src/analytic_slew.cpp
 )
 target_include_directories(retarget_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(retarget_sim
@@ -25,6 +26,7 @@ if(BUILD_TESTING)
     tests/vehicle_simulator_test.cpp
     tests/plant_simulation_test.cpp
     tests/settings_test.cpp
+    tests/analytic_slew_test.cpp
   )
   target_link_libraries(retarget_sim_test PRIVATE retarget_sim GTest::gtest_main)
   target_compile_definitions(retarget_sim_test PRIVATE
