@@ -15,9 +15,10 @@ completion:
   pointing_tolerance_rad: 1.0e-4
   rate_tolerance: 1.0e-4
   settle_time: 0.05
-# Abort when an executing vehicle's telemetry is silent this long (about three periods of
-# the plant's telemetry in wall time: 20 Hz at real-time factor 1 gives 0.05 s periods).
-telemetry_timeout_s: 0.15
+# Abort when an executing vehicle's telemetry is silent this long: 2.5 periods of the plant's
+# telemetry in wall time (20 Hz at real-time factor 1 gives 0.05 s periods), so lost
+# telemetry is reported within three periods.
+telemetry_timeout_s: 0.125
 # Abort when a re-plan is not answered within this time.
 replan_timeout_s: 5.0
 # RK4 step of the predicted trajectory.

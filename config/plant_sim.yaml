@@ -9,8 +9,10 @@ real_time_factor: 1.0
 as_fast_as_possible: false
 
 telemetry:
-  # Samples per simulation time unit, every vehicle (100 = every 0.01 time unit).
-  rate_hz: 100
+  # Samples per simulation time unit, every vehicle (20 = every 0.05 time unit). At real-time
+  # factor 1 that is a 50 ms period: the executor's telemetry_timeout_s (0.125 s, 2.5 periods)
+  # and the end-to-end fault test assume it.
+  rate_hz: 20
 
 integrator:
   # adams: Adams-Moulton with fixed-point iteration (non-stiff; the right choice here).

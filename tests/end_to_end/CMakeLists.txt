@@ -1,0 +1,10 @@
+# End-to-end tests of issue 4: the three processes on their own DDS domain, driven by an
+# in-test client. Each executable is one CTest (label integration) with its own timeout.
+include(RetargetTesting)
+foreach(scenario nominal mismatch bad_requests faults)
+  retarget_add_integration_test(e2e.${scenario}
+    SOURCES ${scenario}_test.cpp
+    LINK retarget_dds
+    PROCESSES plant_sim planner executor
+    TIMEOUT 240)
+endforeach()

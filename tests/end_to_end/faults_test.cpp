@@ -1,0 +1,55 @@
+// Faults: the simulator killed mid-manoeuvre, the planner restarted with a request pending.
+#include "system_fixture.hpp"
+
+namespace retarget::e2e {
+namespace {
+
+TEST(EndToEnd, SimulatorKilledMidManoeuvreAbortsWithinThreeTelemetryPeriods) {
+  System system(RETARGET_TEST_NAME);
+  const std::uint64_t id = system.Send("sc-c", 120.0);
+  ASSERT_TRUE(system.WaitState("sc-c", id, msg::RetargetState::EXECUTING, std::chrono::seconds(20)))
+      << system.Describe();
+  const auto start = system.LatestTelemetry("sc-c");
+  ASSERT_TRUE(system.WaitTelemetry("sc-c", start->sim_time() + 0.5, std::chrono::seconds(5)));
+  // Telemetry period in wall seconds, from the config the plant runs with.
+  const std::string plant_config = test::ReadFile(system.config_dir() + "/plant_sim.yaml");
+  ASSERT_NE(plant_config.find("rate_hz: 20"), std::string::npos) << "test assumes 20 Hz telemetry at real time";
+  const double period_s = 1.0 / 20.0;
+  const auto killed_at = std::chrono::steady_clock::now();
+  system.plant().Kill();
+  const auto final_status = system.WaitFinal("sc-c", id, std::chrono::seconds(5));
+  ASSERT_TRUE(final_status) << system.Describe();
+  EXPECT_EQ(final_status->state(), msg::RetargetState::ABORTED) << Show(final_status);
+  EXPECT_NE(final_status->reason().to_string().find("telemetry lost"), std::string::npos) << Show(final_status);
+  const auto aborted_at = system.ArrivalOf("sc-c", id, msg::RetargetState::ABORTED);
+  ASSERT_TRUE(aborted_at);
+  const double latency = std::chrono::duration<double>(*aborted_at - killed_at).count();
+  std::printf("abort seen %.1f ms after the kill (%.2f telemetry periods)\n", latency * 1e3, latency / period_s);
+  EXPECT_LE(latency, 3 * period_s);
+  EXPECT_TRUE(system.executor().IsRunning());
+  EXPECT_TRUE(system.planner().IsRunning());
+}
+
+TEST(EndToEnd, PlannerRestartedWithARequestPendingStillAnswersIt) {
+  System system(RETARGET_TEST_NAME);
+  // A first request proves the system works, then the planner goes down.
+  const std::uint64_t first = system.Send("sc-d", 45.0);
+  const auto first_final = system.WaitFinal("sc-d", first);
+  ASSERT_TRUE(first_final && first_final->state() == msg::RetargetState::COMPLETED) << Show(first_final);
+  system.planner().Stop();
+  const std::uint64_t pending = system.Send("sc-d", 100.0);  // nobody plans it now
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  EXPECT_FALSE(system.WaitState("sc-d", pending, msg::RetargetState::RECEIVED, std::chrono::milliseconds(1)));
+  system.StartPlanner();
+  const auto final_status = system.WaitFinal("sc-d", pending);
+  ASSERT_TRUE(final_status) << system.Describe();
+  EXPECT_EQ(final_status->state(), msg::RetargetState::COMPLETED) << Show(final_status);
+  EXPECT_LE(std::abs(final_status->pointing_error_rad()), 1e-6) << Show(final_status);
+  // The restarted planner did not plan the first (answered) request again.
+  int received = 0;
+  for (const auto& s : system.History("sc-d", first).statuses) received += s.state() == msg::RetargetState::RECEIVED;
+  EXPECT_EQ(received, 1);
+}
+
+}  // namespace
+}  // namespace retarget::e2e

@@ -1,0 +1,65 @@
+// Nominal retargets of each model, two vehicles at once, and a preempting request.
+#include "system_fixture.hpp"
+
+namespace retarget::e2e {
+namespace {
+
+TEST(EndToEnd, NominalRetargetOfEachModelCompletesOnTheMinimumTime) {
+  System system(RETARGET_TEST_NAME);
+  // All four vehicles at once: each request is planned and executed independently.
+  std::map<std::string, std::uint64_t> ids;
+  for (const char* vehicle : {"sc-a", "sc-b", "sc-c", "sc-d"}) ids[vehicle] = system.Send(vehicle, 90.0);
+  for (const auto& [vehicle, id] : ids) {
+    const auto final_status = system.WaitFinal(vehicle, id);
+    ASSERT_TRUE(final_status) << vehicle << "\n" << system.Describe();
+    EXPECT_EQ(final_status->state(), msg::RetargetState::COMPLETED) << vehicle << ": " << Show(final_status);
+    EXPECT_LE(std::abs(final_status->pointing_error_rad()), 1e-6) << vehicle << ": " << Show(final_status);
+    EXPECT_NEAR(final_status->achieved_time(), final_status->planned_time(), 1e-3) << vehicle;
+    const RequestHistory h = system.History(vehicle, id);
+    ASSERT_TRUE(h.schedule) << vehicle;
+    EXPECT_TRUE(h.schedule->optimal());
+    EXPECT_NEAR(h.schedule->final_time(), final_status->planned_time(), 1e-12);
+    // The lifecycle went through received, planned, executing, completed in that order.
+    std::vector<msg::RetargetState> seen;
+    for (const auto& s : h.statuses) {
+      if (seen.empty() || seen.back() != s.state()) seen.push_back(s.state());
+    }
+    const std::vector<msg::RetargetState> expected = {msg::RetargetState::RECEIVED, msg::RetargetState::PLANNED,
+                                                      msg::RetargetState::EXECUTING, msg::RetargetState::COMPLETED};
+    EXPECT_EQ(seen, expected) << vehicle;
+  }
+  // Closed forms of the one-axis models (Eqs. (27), (30)): A 2 sqrt(2 Psi), B ~ sqrt(Psi).
+  EXPECT_NEAR(system.History("sc-a", ids["sc-a"]).schedule->final_time(), 2 * std::sqrt(2 * kPi / 2), 1e-9);
+  // The vehicles are at rest at the end, pointing at the target.
+  for (const char* vehicle : {"sc-c", "sc-d"}) {
+    const auto t = system.WaitTelemetry(vehicle, 0.0, std::chrono::seconds(2));
+    ASSERT_TRUE(t);
+    EXPECT_LT(std::abs(t->state()[1]), 1e-6);
+    EXPECT_LT(std::abs(t->state()[3]), 1e-6);
+    EXPECT_LT(std::abs(t->pointing_error_rad()), 1e-6);
+  }
+}
+
+TEST(EndToEnd, APreemptingRequestReplansFromTheMovingState) {
+  System system(RETARGET_TEST_NAME);
+  const std::uint64_t first = system.Send("sc-c", 150.0);
+  ASSERT_TRUE(system.WaitState("sc-c", first, msg::RetargetState::EXECUTING, std::chrono::seconds(20)))
+      << system.Describe();
+  // Let it get well under way (t_f ~ 3), then send it elsewhere from where it is.
+  const auto moving = system.WaitTelemetry("sc-c", system.LatestTelemetry("sc-c")->sim_time() + 1.0,
+                                           std::chrono::seconds(5));
+  ASSERT_TRUE(moving);
+  ASSERT_GT(std::abs(moving->state()[1]) + std::abs(moving->state()[3]), 0.1) << "not moving";
+  const std::uint64_t second = system.Send("sc-c", -30.0, 100.0, /*from_current=*/true);
+  const auto first_final = system.WaitFinal("sc-c", first);
+  ASSERT_TRUE(first_final);
+  EXPECT_EQ(first_final->state(), msg::RetargetState::ABORTED);
+  EXPECT_EQ(first_final->reason().to_string(), "preempted by request " + std::to_string(second));
+  const auto second_final = system.WaitFinal("sc-c", second);
+  EXPECT_EQ(second_final ? second_final->state() : msg::RetargetState::ABORTED, msg::RetargetState::COMPLETED)
+      << Show(second_final) << "\n" << system.Describe();
+  EXPECT_LE(std::abs(second_final->pointing_error_rad()), 1e-4) << Show(second_final);
+}
+
+}  // namespace
+}  // namespace retarget::e2e

@@ -1,0 +1,236 @@
+// A running system for end-to-end tests: plant_sim, planner and executor started as child
+// processes on the test's own DDS domain with a private copy of the config folder (edited
+// per test), plus an in-test DDS client that sends requests and watches status, schedules
+// and telemetry. Every process is bounded by --duration and ended by pid.
+#pragma once
+
+#include "retarget/dds/participant.hpp"
+#include "retarget/dds/process.hpp"
+#include "retarget/dds/reader.hpp"
+#include "retarget/dds/writer.hpp"
+#include "retarget/test/child_process.hpp"
+#include "retarget/test/domain_id.hpp"
+#include "retarget/test/files.hpp"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace retarget::e2e {
+
+inline constexpr double kPi = 3.14159265358979323846;
+
+/// Replaces `from` by `to` in a copied config file; fails the test when `from` is absent,
+/// so an edit can never silently do nothing.
+inline void EditConfig(const std::string& dir, const std::string& file, const std::string& from,
+                       const std::string& to) {
+  const std::string path = dir + "/" + file;
+  std::string text = test::ReadFile(path);
+  const auto at = text.find(from);
+  ASSERT_NE(at, std::string::npos) << "'" << from << "' not found in " << path;
+  text.replace(at, from.size(), to);
+  std::ofstream(path) << text;
+}
+
+/// Everything one status stream said about one request.
+struct RequestHistory {
+  std::vector<msg::RetargetStatus> statuses;
+  std::optional<msg::TorqueSchedule> schedule;
+};
+
+class System {
+ public:
+  /// `edit` may change the copied config folder before the processes start.
+  explicit System(const std::string& test_name,
+                  const std::function<void(const std::string& config_dir)>& edit = nullptr)
+      : domain_(test::UniqueDomainId(test_name)), config_dir_(test::MakeTempDir("retarget-e2e-config")) {
+    for (const char* file : {"vehicles.yaml", "plant_sim.yaml", "planner.yaml", "executor.yaml", "dds_profiles.xml"}) {
+      std::ofstream(config_dir_ + "/" + file) << test::ReadFile(std::string(RETARGET_TEST_CONFIG_DIR) + "/" + file);
+    }
+    if (edit) edit(config_dir_);
+    dds::ParticipantOptions options;
+    options.domain_id = domain_;
+    options.profiles_file = dds::ProfilesFileIn(config_dir_);
+    options.name = "e2e-test";
+    participant_ = std::make_unique<dds::Participant>(options);
+    requests_ = std::make_unique<dds::Writer<msg::RetargetRequest>>(*participant_);
+    commands_ = std::make_unique<dds::Writer<msg::TorqueCommand>>(*participant_);
+    dds::ReaderOptions<msg::RetargetStatus> so;
+    so.on_sample = [this](const msg::RetargetStatus& s) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      history_[{s.vehicle_id(), s.request_id()}].statuses.push_back(s);
+      status_arrival_[{s.vehicle_id(), s.request_id()}].push_back(std::chrono::steady_clock::now());
+      all_statuses_.push_back(s);
+    };
+    status_ = std::make_unique<dds::Reader<msg::RetargetStatus>>(*participant_, so);
+    dds::ReaderOptions<msg::TorqueSchedule> sc;
+    sc.on_sample = [this](const msg::TorqueSchedule& s) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      history_[{s.vehicle_id(), s.request_id()}].schedule = s;
+    };
+    schedules_ = std::make_unique<dds::Reader<msg::TorqueSchedule>>(*participant_, sc);
+    dds::ReaderOptions<msg::Telemetry> to;
+    to.on_sample = [this](const msg::Telemetry& t) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      latest_telemetry_[t.vehicle_id()] = t;
+    };
+    telemetry_ = std::make_unique<dds::Reader<msg::Telemetry>>(*participant_, to);
+    StartPlant();
+    StartPlanner();
+    executor_ = Start("executor", RETARGET_PROCESS_EXECUTOR);
+    EXPECT_TRUE(requests_->WaitForReaders(2, std::chrono::seconds(10)));  // planner and executor
+  }
+
+  int domain() const { return domain_; }
+  const std::string& config_dir() const { return config_dir_; }
+  test::ChildProcess& plant() { return *plant_; }
+  test::ChildProcess& planner() { return *planner_; }
+  test::ChildProcess& executor() { return *executor_; }
+
+  void StartPlant() { plant_ = Start("plant_sim", RETARGET_PROCESS_PLANT_SIM); }
+  void StartPlanner() { planner_ = Start("planner", RETARGET_PROCESS_PLANNER); }
+
+  /// Sends a request; returns its id.
+  std::uint64_t Send(const std::string& vehicle, double psi_deg, double distance = 100.0, bool from_current = false,
+                     std::optional<std::uint64_t> id = std::nullopt) {
+    const std::uint64_t request_id = id ? *id : next_id_++;
+    msg::RetargetRequest r;
+    r.vehicle_id(vehicle);
+    r.request_id(request_id);
+    r.stamp_s(dds::WallClockSeconds());
+    r.target_angle_rad(psi_deg * kPi / 180.0);
+    r.target_distance(distance);
+    r.initial_state(from_current ? msg::InitialState::FROM_CURRENT : msg::InitialState::FROM_REST);
+    EXPECT_TRUE(requests_->Write(r));
+    return request_id;
+  }
+
+  /// Publishes a raw torque command to the plant (bypassing the executor).
+  void SendCommand(const msg::TorqueCommand& command) { EXPECT_TRUE(commands_->Write(command)); }
+
+  /// Waits for a final status of the request (rejected / plan_failed from the planner,
+  /// completed / aborted from the executor); nothing on timeout.
+  std::optional<msg::RetargetStatus> WaitFinal(const std::string& vehicle, std::uint64_t id,
+                                               std::chrono::milliseconds timeout = std::chrono::seconds(30)) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < until) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        for (const auto& s : history_[{vehicle, id}].statuses) {
+          if (dds::IsFinal(s.state())) return s;
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return std::nullopt;
+  }
+
+  /// Waits until some status of the request is in `state`.
+  bool WaitState(const std::string& vehicle, std::uint64_t id, msg::RetargetState state,
+                 std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < until) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        for (const auto& s : history_[{vehicle, id}].statuses) {
+          if (s.state() == state) return true;
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    return false;
+  }
+
+  /// Arrival time (test's steady clock) of the first status of the request in `state`.
+  std::optional<std::chrono::steady_clock::time_point> ArrivalOf(const std::string& vehicle, std::uint64_t id,
+                                                                 msg::RetargetState state) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto& h = history_[{vehicle, id}].statuses;
+    const auto& t = status_arrival_[{vehicle, id}];
+    for (std::size_t i = 0; i < h.size(); ++i) {
+      if (h[i].state() == state) return t[i];
+    }
+    return std::nullopt;
+  }
+
+  RequestHistory History(const std::string& vehicle, std::uint64_t id) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return history_[{vehicle, id}];
+  }
+
+  std::vector<msg::RetargetStatus> AllStatuses() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return all_statuses_;
+  }
+
+  std::optional<msg::Telemetry> LatestTelemetry(const std::string& vehicle) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = latest_telemetry_.find(vehicle);
+    if (it == latest_telemetry_.end()) return std::nullopt;
+    return it->second;
+  }
+
+  /// Waits for telemetry of `vehicle` newer than `after_sim_time`.
+  std::optional<msg::Telemetry> WaitTelemetry(const std::string& vehicle, double after_sim_time,
+                                              std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < until) {
+      auto t = LatestTelemetry(vehicle);
+      if (t && t->sim_time() > after_sim_time) return t;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return std::nullopt;
+  }
+
+  /// Output of every process, for failure messages.
+  std::string Describe() const {
+    std::string d;
+    for (const auto* p : {&plant_, &planner_, &executor_}) {
+      if (*p) d += (*p)->Describe() + "\n";
+    }
+    return d;
+  }
+
+ private:
+  std::unique_ptr<test::ChildProcess> Start(const std::string& name, const std::string& binary) {
+    auto child = std::make_unique<test::ChildProcess>(std::vector<std::string>{
+        binary, "--domain-id", std::to_string(domain_), "--config", config_dir_, "--duration", "150"});
+    EXPECT_TRUE(child->WaitForStdout(name + ": ready", std::chrono::seconds(20))) << child->Describe();
+    return child;
+  }
+
+  int domain_;
+  std::string config_dir_;
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Writer<msg::RetargetRequest>> requests_;
+  std::unique_ptr<dds::Writer<msg::TorqueCommand>> commands_;
+  std::unique_ptr<dds::Reader<msg::RetargetStatus>> status_;
+  std::unique_ptr<dds::Reader<msg::TorqueSchedule>> schedules_;
+  std::unique_ptr<dds::Reader<msg::Telemetry>> telemetry_;
+  std::unique_ptr<test::ChildProcess> plant_, planner_, executor_;
+  std::mutex mutex_;
+  std::map<std::pair<std::string, std::uint64_t>, RequestHistory> history_;
+  std::map<std::pair<std::string, std::uint64_t>, std::vector<std::chrono::steady_clock::time_point>> status_arrival_;
+  std::vector<msg::RetargetStatus> all_statuses_;
+  std::map<std::string, msg::Telemetry> latest_telemetry_;
+  std::uint64_t next_id_ = 1;
+};
+
+/// Readable summary of a final status for assertion messages.
+inline std::string Show(const std::optional<msg::RetargetStatus>& s) {
+  if (!s) return "no final status";
+  return std::string(dds::ToString(s->state())) + " [" + s->source() + "]: " + s->reason().to_string() +
+         " (planned " + std::to_string(s->planned_time()) + ", achieved " + std::to_string(s->achieved_time()) +
+         ", error " + std::to_string(s->pointing_error_rad()) + ", replans " + std::to_string(s->replan_count()) + ")";
+}
+
+}  // namespace retarget::e2e
