@@ -34,3 +34,20 @@ if(BUILD_TESTING)
   add_test(NAME plant_sim.simulator COMMAND retarget_sim_test)
   set_tests_properties(plant_sim.simulator PROPERTIES LABELS unit TIMEOUT 60)
 endif()
+
+if(NOT RETARGET_UNIT_ONLY)
+  # The DDS shell around retarget_sim.
+  add_library(retarget_plant_sim_node node/src/plant_sim_node.cpp)
+  target_include_directories(retarget_plant_sim_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/node/include)
+  target_link_libraries(retarget_plant_sim_node PUBLIC retarget_sim retarget_config retarget_dds)
+
+  # The process.
+  add_executable(plant_sim main.cpp)
+  target_link_libraries(plant_sim PRIVATE retarget_plant_sim_node CLI11::CLI11)
+endif()
+
+if(NOT RETARGET_UNIT_ONLY)
+  # Demo client: the analytic model-A bang-bang slew sent to a running plant_sim.
+  add_executable(plant_sim_demo demo/slew_demo.cpp)
+  target_link_libraries(plant_sim_demo PRIVATE retarget_plant_sim_node CLI11::CLI11)
+endif()

@@ -13,19 +13,16 @@ namespace {
 
 using ::testing::HasSubstr;
 
+// The shipped file loads and is usable (its values are the operators' choice, not pinned here).
 TEST(PlantSimSettingsTest, ShippedFileAndFleetLoad) {
   const std::string dir = RETARGET_SOURCE_CONFIG_DIR;
   const PlantSimSettings s =
       LoadPlantSimSettings(config::Settings::Load(config::ConfigPath(dir, "plant_sim.yaml")));
-  EXPECT_EQ(s.real_time_factor, 1.0);
-  EXPECT_FALSE(s.as_fast_as_possible);
-  EXPECT_EQ(s.telemetry_rate_hz, 100.0);
-  EXPECT_EQ(s.integrator.method, IntegratorOptions::Method::kAdams);
-  EXPECT_EQ(s.integrator.relative_tolerance, 1e-11);
-  EXPECT_EQ(s.integrator.absolute_tolerance, 1e-12);
-  EXPECT_EQ(s.limits.max_segments, 64u);
-  EXPECT_EQ(s.limits.max_horizon, 10000.0);
-  EXPECT_EQ(s.duration_s, 0.0);
+  std::string error;
+  EXPECT_TRUE(s.integrator.IsValid(&error)) << error;
+  EXPECT_TRUE(s.limits.IsValid(&error)) << error;
+  EXPECT_GT(s.telemetry_rate_hz, 0.0);
+  EXPECT_GT(s.real_time_factor, 0.0);
 
   const config::Fleet fleet = config::LoadFleet(config::ConfigPath(dir, s.fleet_file));
   PlantSimulation plant(s.integrator, s.limits);
@@ -37,6 +34,35 @@ TEST(PlantSimSettingsTest, ShippedFileAndFleetLoad) {
   EXPECT_EQ(plant.vehicle(plant.IndexOf("sc-b")).vehicle().model, core::Model::B);
   EXPECT_EQ(plant.vehicle(plant.IndexOf("sc-c")).vehicle().model, core::Model::C);
   EXPECT_EQ(plant.vehicle(plant.IndexOf("sc-d")).vehicle().model, core::Model::D);
+}
+
+TEST(PlantSimSettingsTest, EveryKeyReachesItsField) {
+  const PlantSimSettings s = LoadPlantSimSettings(config::Settings::Parse(R"(
+real_time_factor: 7.5
+as_fast_as_possible: true
+telemetry: {rate_hz: 40}
+integrator:
+  method: bdf
+  relative_tolerance: 1.0e-9
+  absolute_tolerance: 1.0e-10
+  max_steps_per_advance: 5000
+  max_step_size: 0.25
+commands: {max_segments: 12, max_horizon: 300}
+run: {duration_s: 42}
+fleet_file: other.yaml
+)", "test.yaml"));
+  EXPECT_EQ(s.real_time_factor, 7.5);
+  EXPECT_TRUE(s.as_fast_as_possible);
+  EXPECT_EQ(s.telemetry_rate_hz, 40.0);
+  EXPECT_EQ(s.integrator.method, IntegratorOptions::Method::kBdf);
+  EXPECT_EQ(s.integrator.relative_tolerance, 1e-9);
+  EXPECT_EQ(s.integrator.absolute_tolerance, 1e-10);
+  EXPECT_EQ(s.integrator.max_steps_per_advance, 5000);
+  EXPECT_EQ(s.integrator.max_step_size, 0.25);
+  EXPECT_EQ(s.limits.max_segments, 12u);
+  EXPECT_EQ(s.limits.max_horizon, 300.0);
+  EXPECT_EQ(s.duration_s, 42.0);
+  EXPECT_EQ(s.fleet_file, "other.yaml");
 }
 
 TEST(PlantSimSettingsTest, EmptyFileGivesDefaults) {

@@ -1,0 +1,92 @@
+// plant_sim: the plant simulator process (issue 2). Parses options, builds the node, wires
+// SIGINT/SIGTERM, waits, stops. Everything else is in retarget_plant_sim_node / retarget_sim.
+//
+//   plant_sim [--domain-id N] [--config DIR] [--duration S] [--real-time-factor X]
+//             [--telemetry-rate-hz F] [--as-fast-as-possible]
+#include "retarget/common/config.hpp"
+#include "retarget/dds/participant.hpp"
+#include "retarget/dds/process.hpp"
+#include "retarget/plant_sim_node/plant_sim_node.hpp"
+#include "retarget/sim/settings.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <string>
+
+namespace retarget {
+namespace {
+
+// Inside namespace retarget, `dds::` is retarget::dds (Fast DDS also declares a global ::dds).
+int Main(int argc, char** argv) {
+  dds::InstallShutdownHandlers();  // before any thread starts
+
+  CLI::App app{"plant_sim: simulates every vehicle of the fleet under time-tagged torque commands "
+               "(SUNDIALS CVODE) and publishes their telemetry over DDS"};
+  int domain_id = 0;
+  std::string config_dir = dds::DefaultConfigDir();
+  double duration_s = -1.0;
+  double real_time_factor = 0.0;
+  double telemetry_rate_hz = 0.0;
+  bool as_fast_as_possible = false;
+  app.add_option("--domain-id", domain_id, "DDS domain id")->check(CLI::Range(0, dds::kMaxDomainId));
+  app.add_option("--config", config_dir, "config folder (plant_sim.yaml, vehicles.yaml, dds_profiles.xml)")
+      ->capture_default_str();
+  app.add_option("--duration", duration_s, "exit by itself after S wall seconds (default: run.duration_s, 0 = until signalled)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--real-time-factor", real_time_factor,
+                 "simulation time units per wall second (default: real_time_factor in plant_sim.yaml)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--telemetry-rate-hz", telemetry_rate_hz,
+                 "telemetry samples per simulation time unit (default: telemetry.rate_hz)")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--as-fast-as-possible", as_fast_as_possible,
+               "never sleep (benchmarks; clients cannot time-tag commands against telemetry)");
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    const std::string settings_file = config::ConfigPath(config_dir, "plant_sim.yaml");
+    sim::PlantSimSettings settings = sim::LoadPlantSimSettings(config::Settings::Load(settings_file));
+    if (app.count("--real-time-factor") > 0) settings.real_time_factor = real_time_factor;
+    if (app.count("--telemetry-rate-hz") > 0) settings.telemetry_rate_hz = telemetry_rate_hz;
+    if (as_fast_as_possible) settings.as_fast_as_possible = true;
+    if (app.count("--duration") > 0) settings.duration_s = duration_s;
+    const config::Fleet fleet = config::LoadFleet(config::ConfigPath(config_dir, settings.fleet_file));
+
+    dds::ParticipantOptions participant_options;
+    participant_options.domain_id = domain_id;
+    participant_options.profiles_file = dds::ProfilesFileIn(config_dir);
+    participant_options.name = "plant_sim";
+    dds::Participant participant(participant_options);
+    plant_sim_node::PlantSimNode node(participant, fleet, settings);
+
+    node.Start();
+    if (settings.duration_s > 0.0) {
+      dds::WaitForShutdownFor(std::chrono::duration<double>(settings.duration_s));
+    } else {
+      dds::WaitForShutdown();
+    }
+    node.Stop();
+
+    const plant_sim_node::NodeCounters c = node.counters();
+    std::printf("plant_sim: stopped at simulation time %.6f: %llu telemetry samples, %llu commands "
+                "accepted, %llu refused, %llu late samples, %llu vehicle faults\n",
+                node.sim_time(), static_cast<unsigned long long>(c.telemetry_samples),
+                static_cast<unsigned long long>(c.commands_accepted),
+                static_cast<unsigned long long>(c.commands_refused),
+                static_cast<unsigned long long>(c.late_samples),
+                static_cast<unsigned long long>(c.vehicle_faults));
+    return node.failed() ? 1 : 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "plant_sim: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace
+}  // namespace retarget
+
+int main(int argc, char** argv) { return retarget::Main(argc, argv); }

@@ -1,0 +1,258 @@
+#include "retarget/plant_sim_node/plant_sim_node.hpp"
+
+#include "retarget/dds/process.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <stdexcept>
+
+namespace retarget::plant_sim_node {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Seconds = std::chrono::duration<double>;
+
+constexpr auto kMaxWait = std::chrono::milliseconds(50);
+
+sim::PlantSimulation BuildPlant(const config::Fleet& fleet, const sim::PlantSimSettings& settings) {
+  if (fleet.vehicles.empty()) throw std::invalid_argument("plant_sim: the fleet has no vehicles");
+  sim::PlantSimulation plant(settings.integrator, settings.limits);
+  for (const config::VehicleConfig& v : fleet.vehicles) plant.AddVehicle(v.id, v.vehicle, v.initial_state);
+  return plant;
+}
+
+dds::WriterOptions TelemetryWriterOptions(const sim::PlantSimSettings& settings) {
+  dds::WriterOptions options;
+  if (!settings.as_fast_as_possible) {
+    const double wall_period_s = 1.0 / (settings.telemetry_rate_hz * settings.real_time_factor);
+    options.deadline_s = 1.5 * wall_period_s;
+  }
+  return options;
+}
+
+std::string Fixed(double value) {
+  std::ostringstream out;
+  out.precision(15);
+  out << value;
+  return out.str();
+}
+
+}  // namespace
+
+sim::Command FromMessage(const msg::TorqueCommand& m) {
+  sim::Command c;
+  c.vehicle_id = m.vehicle_id();
+  c.command_id = m.command_id();
+  c.request_id = m.request_id();
+  c.target = core::Target{m.target_angle_rad(), m.target_distance()};
+  c.hold = m.hold();
+  c.segments.reserve(m.segments().size());
+  for (const msg::TorqueSegment& s : m.segments()) {
+    c.segments.push_back(sim::Segment{s.start_time(), s.end_time(), s.u1(), s.u2()});
+  }
+  return c;
+}
+
+msg::TorqueCommand ToMessage(const sim::Command& c, double stamp_s) {
+  msg::TorqueCommand m;
+  m.vehicle_id(c.vehicle_id);
+  m.command_id(c.command_id);
+  m.request_id(c.request_id);
+  m.stamp_s(stamp_s);
+  m.target_angle_rad(c.target.angle_rad);
+  m.target_distance(c.target.distance);
+  m.hold(c.hold);
+  for (const sim::Segment& g : c.segments) {
+    msg::TorqueSegment s;
+    s.start_time(g.start_time);
+    s.end_time(g.end_time);
+    s.u1(g.u1);
+    s.u2(g.u2);
+    m.segments().push_back(s);
+  }
+  return m;
+}
+
+msg::Telemetry ToMessage(const sim::TelemetrySample& s, double stamp_s) {
+  msg::Telemetry m;
+  m.vehicle_id(s.vehicle_id);
+  m.sim_time(s.sim_time);
+  m.stamp_s(stamp_s);
+  m.model(std::string(core::ModelName(s.model)));
+  m.state({s.state(0), s.state(1), s.state(2), s.state(3)});
+  m.applied_u({s.applied_u(0), s.applied_u(1)});
+  m.holding_torque({s.holding_torque[0], s.holding_torque[1]});
+  m.holding_torque_exceeds_limit(s.holding_torque_exceeds_limit);
+  m.active_command_id(s.active_command_id);
+  m.active_request_id(s.active_request_id);
+  m.target_angle_rad(s.target.angle_rad);
+  m.target_distance(s.target.distance);
+  m.pointing_error_rad(s.pointing_error_rad);
+  return m;
+}
+
+PlantSimNode::PlantSimNode(dds::Participant& participant, const config::Fleet& fleet,
+                           const sim::PlantSimSettings& settings)
+    : settings_(settings),
+      plant_(BuildPlant(fleet, settings)),
+      start_stamp_s_(dds::WallClockSeconds()),
+      commands_(participant),
+      telemetry_(participant, TelemetryWriterOptions(settings)),
+      status_(participant) {
+  if (!(settings.telemetry_rate_hz > 0.0 && std::isfinite(settings.telemetry_rate_hz))) {
+    throw std::invalid_argument("plant_sim: telemetry rate must be finite and > 0");
+  }
+  if (!(settings.real_time_factor > 0.0 && std::isfinite(settings.real_time_factor))) {
+    throw std::invalid_argument("plant_sim: real-time factor must be finite and > 0");
+  }
+}
+
+PlantSimNode::~PlantSimNode() { Stop(); }
+
+void PlantSimNode::Start() {
+  if (thread_.joinable()) return;
+  stop_requested_ = false;
+  thread_ = std::thread([this] {
+    try {
+      Run([this] { return !stop_requested_.load(); });
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "plant_sim: loop stopped on an error: %s\n", e.what());
+      failed_ = true;
+      dds::RequestShutdown();
+    }
+  });
+}
+
+void PlantSimNode::Stop() {
+  stop_requested_ = true;
+  if (thread_.joinable()) thread_.join();
+}
+
+NodeCounters PlantSimNode::counters() const {
+  NodeCounters c;
+  c.telemetry_samples = telemetry_samples_.load();
+  c.commands_accepted = commands_accepted_.load();
+  c.commands_refused = commands_refused_.load();
+  c.late_samples = late_samples_.load();
+  c.vehicle_faults = vehicle_faults_.load();
+  return c;
+}
+
+void PlantSimNode::Run(const std::function<bool()>& keep_running) {
+  const double rate = settings_.telemetry_rate_hz;
+  const double rtf = settings_.real_time_factor;
+  const bool paced = !settings_.as_fast_as_possible;
+  AdvanceAndPublish(0.0);
+  std::printf("plant_sim: ready: %zu vehicles, telemetry %g per time unit, %s\n", plant_.size(), rate,
+              paced ? ("real-time factor " + Fixed(rtf)).c_str() : "as fast as possible");
+  std::fflush(stdout);
+
+  const Clock::time_point wall_start = Clock::now();
+  while (keep_running()) {
+    const double next_time = static_cast<double>(sample_index_ + 1) / rate;
+    if (!paced) {
+      for (const msg::TorqueCommand& c : commands_.TakeAll()) ApplyCommand(c, sim_time_.load());
+    } else {
+      const Clock::time_point due =
+          wall_start + std::chrono::duration_cast<Clock::duration>(Seconds(next_time / rtf));
+      for (Clock::time_point now = Clock::now(); now < due; now = Clock::now()) {
+        if (!keep_running()) return;
+        const auto wait = std::min<Clock::duration>(due - now, kMaxWait);
+        if (std::optional<msg::TorqueCommand> c = commands_.WaitFor(wait)) {
+          // The simulation time this wall instant stands for, within the current step.
+          const double elapsed = Seconds(Clock::now() - wall_start).count() * rtf;
+          ApplyCommand(*c, std::clamp(elapsed, sim_time_.load(), next_time));
+        }
+      }
+      if (Clock::now() - due > Seconds(1.0 / (rate * rtf))) ++late_samples_;
+    }
+    ++sample_index_;
+    AdvanceAndPublish(next_time);
+  }
+}
+
+double PlantSimNode::Step() {
+  for (const msg::TorqueCommand& c : commands_.TakeAll()) ApplyCommand(c, sim_time_.load());
+  ++sample_index_;
+  const double next_time = static_cast<double>(sample_index_) / settings_.telemetry_rate_hz;
+  AdvanceAndPublish(next_time);
+  return next_time;
+}
+
+void PlantSimNode::ApplyCommand(const msg::TorqueCommand& m, double sim_now) {
+  const sim::Command command = FromMessage(m);
+  // Pointing error of the vehicle to the command's target, for the status; 0 if unknown.
+  auto pointing_error = [&]() {
+    const std::size_t index = plant_.IndexOf(command.vehicle_id);
+    if (index >= plant_.size() || plant_.faulted(index)) return 0.0;
+    const double error = core::PointingError(command.target, plant_.vehicle(index).state());
+    return std::isfinite(error) ? error : 0.0;
+  };
+  const std::string label = "command " + std::to_string(command.command_id);
+  if (m.stamp_s() < start_stamp_s_) {
+    ++commands_refused_;
+    const std::string reason = label + " refused (stale): stamped " + Fixed(m.stamp_s()) +
+                               " s, before this plant started at " + Fixed(start_stamp_s_) +
+                               " s (a leftover of another run)";
+    std::fprintf(stderr, "plant_sim: %s: %s\n", command.vehicle_id.c_str(), reason.c_str());
+    PublishStatus(command.vehicle_id, command.request_id, command.command_id,
+                  msg::RetargetState::REJECTED, reason, pointing_error());
+    return;
+  }
+  const sim::CommandOutcome outcome = plant_.HandleCommand(command, sim_now);
+  if (outcome.accepted()) {
+    ++commands_accepted_;
+    PublishStatus(command.vehicle_id, command.request_id, command.command_id,
+                  msg::RetargetState::EXECUTING, label + " " + outcome.reason, pointing_error());
+    return;
+  }
+  ++commands_refused_;
+  const bool fault = outcome.refusal == sim::CommandRefusal::kVehicleFaulted;
+  const std::string reason = label + " refused (" + std::string(sim::CommandRefusalName(outcome.refusal)) +
+                             "): " + outcome.reason;
+  std::fprintf(stderr, "plant_sim: %s: %s\n", command.vehicle_id.c_str(), reason.c_str());
+  PublishStatus(command.vehicle_id, command.request_id, command.command_id,
+                fault ? msg::RetargetState::ABORTED : msg::RetargetState::REJECTED, reason,
+                pointing_error());
+}
+
+void PlantSimNode::AdvanceAndPublish(double time) {
+  for (const sim::VehicleFault& f : plant_.AdvanceTo(time)) {
+    ++vehicle_faults_;
+    const std::size_t index = plant_.IndexOf(f.vehicle_id);
+    const std::uint64_t command_id = plant_.vehicle(index).active_command_id();
+    std::fprintf(stderr, "plant_sim: %s: integration failed, vehicle stopped: %s\n", f.vehicle_id.c_str(),
+                 f.reason.c_str());
+    PublishStatus(f.vehicle_id, 0, command_id, msg::RetargetState::ABORTED,
+                  "integration failed, vehicle stopped: " + f.reason, 0.0);
+  }
+  const double stamp = dds::WallClockSeconds();
+  for (std::size_t i = 0; i < plant_.size(); ++i) {
+    if (plant_.faulted(i)) continue;
+    if (telemetry_.Write(ToMessage(plant_.Sample(i), stamp))) ++telemetry_samples_;
+  }
+  sim_time_ = time;
+}
+
+void PlantSimNode::PublishStatus(const std::string& vehicle_id, std::uint64_t request_id,
+                                 std::uint64_t command_id, msg::RetargetState state,
+                                 const std::string& reason, double pointing_error_rad) {
+  msg::RetargetStatus s;
+  s.vehicle_id(vehicle_id);
+  s.request_id(request_id);
+  s.command_id(command_id);
+  s.stamp_s(dds::WallClockSeconds());
+  s.source("plant_sim");
+  s.state(state);
+  s.reason(reason);
+  s.planned_time(0.0);
+  s.achieved_time(0.0);
+  s.pointing_error_rad(pointing_error_rad);
+  s.replan_count(0);
+  status_.Write(s);
+}
+
+}  // namespace retarget::plant_sim_node
