@@ -1,0 +1,91 @@
+#pragma once
+
+/// @file
+/// One DDS domain participant per process: loads the QoS profiles file, registers each topic
+/// type and creates each topic once, owns one Publisher and one Subscriber.
+///
+/// Typical main():
+/// @code
+///   retarget::dds::ParticipantOptions options;
+///   options.domain_id = domain_id;                                   // --domain-id
+///   options.profiles_file = retarget::dds::ProfilesFileIn(config_dir);  // --config
+///   options.name = "plant_sim";
+///   retarget::dds::Participant participant(options);
+///   retarget::dds::Writer<retarget::msg::Telemetry> telemetry(participant);
+///   retarget::dds::Reader<retarget::msg::TorqueCommand> commands(participant);
+/// @endcode
+
+#include <memory>
+#include <string>
+
+#include "retarget/dds/errors.hpp"
+#include "retarget/dds/topics.hpp"
+
+namespace eprosima::fastdds::dds {
+class DomainParticipant;
+}  // namespace eprosima::fastdds::dds
+
+namespace retarget::dds {
+
+/// Largest DDS domain id usable with Fast DDS's default port mapping (RTPS port
+/// 7400 + 250 * domain + 11 must stay <= 65535).
+inline constexpr int kMaxDomainId = 232;
+
+/// The config folder compiled in as every process's default `--config`
+/// (compile definition RETARGET_DEFAULT_CONFIG_DIR = the source tree's config/).
+std::string DefaultConfigDir();
+
+/// `<config_dir>/dds_profiles.xml`, the profiles file of a config folder.
+std::string ProfilesFileIn(const std::string& config_dir);
+
+/// Throws DdsError naming the value unless 0 <= domain_id <= kMaxDomainId.
+void ValidateDomainId(long long domain_id);
+
+/// How to build a Participant. Every field has a usable default.
+struct ParticipantOptions {
+  /// DDS domain, 0..kMaxDomainId. Processes that must talk share it; tests use their own.
+  int domain_id = 0;
+  /// Fast DDS XML profiles file; empty means ProfilesFileIn(DefaultConfigDir()).
+  std::string profiles_file;
+  /// Participant profile inside that file.
+  std::string participant_profile = std::string(profile::kParticipant);
+  /// Participant name shown by discovery tools (e.g. "plant_sim"); empty keeps the profile's.
+  std::string name;
+};
+
+namespace detail {
+class ParticipantCore;
+}  // namespace detail
+
+/// A Fast DDS DomainParticipant with the subsystem's profiles loaded.
+///
+/// Writers and Readers created from it share ownership of the underlying DDS entities, so
+/// destruction order does not matter: the participant and its publisher, subscriber and
+/// topics are deleted when the Participant and the last of its Writers/Readers are gone.
+/// Thread-safe: Writers and Readers may be created from any thread.
+class Participant {
+ public:
+  /// Validates the options, loads `profiles_file` and creates the participant.
+  /// @throws DdsError naming the problem: domain id out of range, profiles file missing or
+  ///         not valid Fast DDS XML, participant profile absent, Fast DDS refusing to create it.
+  explicit Participant(ParticipantOptions options = {});
+  ~Participant();
+
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  /// The DDS domain id.
+  int domain_id() const;
+  /// The profiles file loaded (absolute or as given).
+  const std::string& profiles_file() const;
+  /// The underlying Fast DDS participant (for what this wrapper does not cover).
+  eprosima::fastdds::dds::DomainParticipant* native() const;
+
+  /// Shared internals used by Writer<T> and Reader<T>.
+  const std::shared_ptr<detail::ParticipantCore>& core() const { return core_; }
+
+ private:
+  std::shared_ptr<detail::ParticipantCore> core_;
+};
+
+}  // namespace retarget::dds

@@ -1,0 +1,101 @@
+#pragma once
+
+/// @file
+/// Topic names and QoS profile names of the retargeting subsystem, in one place, and the
+/// mapping from each generated message type (idl/Retarget.idl) to its topic.
+///
+///   topic                 type                       written by            read by
+///   retarget/request      msg::RetargetRequest       retarget tool, executor   planner
+///   retarget/schedule     msg::TorqueSchedule        planner               executor, tool
+///   retarget/command      msg::TorqueCommand         executor              plant_sim
+///   retarget/telemetry    msg::Telemetry             plant_sim             executor, planner, tool
+///   retarget/status       msg::RetargetStatus        planner, executor, plant_sim   tool, executor
+///
+/// QoS lives in config/dds_profiles.xml, one writer and one reader profile per topic.
+
+#include <string_view>
+
+#include "Retarget.h"
+#include "RetargetPubSubTypes.h"
+
+namespace retarget::dds {
+
+/// DDS topic names.
+namespace topic {
+inline constexpr std::string_view kRequest = "retarget/request";      ///< msg::RetargetRequest
+inline constexpr std::string_view kSchedule = "retarget/schedule";    ///< msg::TorqueSchedule
+inline constexpr std::string_view kCommand = "retarget/command";      ///< msg::TorqueCommand
+inline constexpr std::string_view kTelemetry = "retarget/telemetry";  ///< msg::Telemetry
+inline constexpr std::string_view kStatus = "retarget/status";        ///< msg::RetargetStatus
+}  // namespace topic
+
+/// Profile names in config/dds_profiles.xml.
+namespace profile {
+inline constexpr std::string_view kParticipant = "retarget_participant";
+inline constexpr std::string_view kRequestWriter = "request_writer";
+inline constexpr std::string_view kRequestReader = "request_reader";
+inline constexpr std::string_view kScheduleWriter = "schedule_writer";
+inline constexpr std::string_view kScheduleReader = "schedule_reader";
+inline constexpr std::string_view kCommandWriter = "command_writer";
+inline constexpr std::string_view kCommandReader = "command_reader";
+inline constexpr std::string_view kTelemetryWriter = "telemetry_writer";
+inline constexpr std::string_view kTelemetryReader = "telemetry_reader";
+inline constexpr std::string_view kStatusWriter = "status_writer";
+inline constexpr std::string_view kStatusReader = "status_reader";
+}  // namespace profile
+
+/// The name of the XML profiles file inside a config folder (`--config DIR`).
+inline constexpr std::string_view kProfilesFileName = "dds_profiles.xml";
+
+/// Maps a generated message type to its generated TopicDataType, its default topic and its
+/// QoS profiles. Only the five topic types have traits; Writer<T> / Reader<T> of any other
+/// type does not compile. Every topic type is keyed by `vehicle_id` (one instance per vehicle).
+template <class Message>
+struct TopicTraits;
+
+/// Traits of retarget/request.
+template <>
+struct TopicTraits<msg::RetargetRequest> {
+  using PubSubType = msg::RetargetRequestPubSubType;
+  static constexpr std::string_view kTopicName = topic::kRequest;
+  static constexpr std::string_view kWriterProfile = profile::kRequestWriter;
+  static constexpr std::string_view kReaderProfile = profile::kRequestReader;
+};
+
+/// Traits of retarget/schedule.
+template <>
+struct TopicTraits<msg::TorqueSchedule> {
+  using PubSubType = msg::TorqueSchedulePubSubType;
+  static constexpr std::string_view kTopicName = topic::kSchedule;
+  static constexpr std::string_view kWriterProfile = profile::kScheduleWriter;
+  static constexpr std::string_view kReaderProfile = profile::kScheduleReader;
+};
+
+/// Traits of retarget/command.
+template <>
+struct TopicTraits<msg::TorqueCommand> {
+  using PubSubType = msg::TorqueCommandPubSubType;
+  static constexpr std::string_view kTopicName = topic::kCommand;
+  static constexpr std::string_view kWriterProfile = profile::kCommandWriter;
+  static constexpr std::string_view kReaderProfile = profile::kCommandReader;
+};
+
+/// Traits of retarget/telemetry.
+template <>
+struct TopicTraits<msg::Telemetry> {
+  using PubSubType = msg::TelemetryPubSubType;
+  static constexpr std::string_view kTopicName = topic::kTelemetry;
+  static constexpr std::string_view kWriterProfile = profile::kTelemetryWriter;
+  static constexpr std::string_view kReaderProfile = profile::kTelemetryReader;
+};
+
+/// Traits of retarget/status.
+template <>
+struct TopicTraits<msg::RetargetStatus> {
+  using PubSubType = msg::RetargetStatusPubSubType;
+  static constexpr std::string_view kTopicName = topic::kStatus;
+  static constexpr std::string_view kWriterProfile = profile::kStatusWriter;
+  static constexpr std::string_view kReaderProfile = profile::kStatusReader;
+};
+
+}  // namespace retarget::dds

@@ -1,0 +1,166 @@
+#include "retarget/dds/participant.hpp"
+
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <system_error>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "retarget/dds/detail/endpoints.hpp"
+
+#ifndef RETARGET_DEFAULT_CONFIG_DIR
+#error "RETARGET_DEFAULT_CONFIG_DIR must be defined (common/dds/CMakeLists.txt sets it)"
+#endif
+
+namespace retarget::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+std::string DefaultConfigDir() { return RETARGET_DEFAULT_CONFIG_DIR; }
+
+std::string ProfilesFileIn(const std::string& config_dir) {
+  return (std::filesystem::path(config_dir) / std::string(kProfilesFileName)).string();
+}
+
+void ValidateDomainId(long long domain_id) {
+  if (domain_id < 0 || domain_id > kMaxDomainId) {
+    std::ostringstream message;
+    message << "DDS domain id " << domain_id << " is out of range: use 0.." << kMaxDomainId
+            << " (Fast DDS's default port mapping, 7400 + 250 * domain, must stay below 65536)";
+    throw DdsError(message.str());
+  }
+}
+
+namespace detail {
+
+void MatchCounter::Set(int count) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count_ = count;
+  }
+  changed_.notify_all();
+}
+
+int MatchCounter::Get() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return count_;
+}
+
+bool MatchCounter::WaitFor(int count, std::chrono::nanoseconds timeout) const {
+  std::unique_lock<std::mutex> lock(mutex_);
+  const auto reached = [this, count] { return count_ >= count; };
+  // A timeout of more than ~100 years means "forever"; avoids overflowing now() + timeout.
+  if (timeout > std::chrono::hours(24 * 365 * 100)) {
+    changed_.wait(lock, reached);
+    return true;
+  }
+  return changed_.wait_until(lock, std::chrono::steady_clock::now() + timeout, reached);
+}
+
+ParticipantCore::ParticipantCore(const ParticipantOptions& options) : domain_id_(options.domain_id) {
+  ValidateDomainId(options.domain_id);
+  const std::string given = options.profiles_file.empty() ? ProfilesFileIn(DefaultConfigDir()) : options.profiles_file;
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(given, error)) {
+    throw DdsError("DDS QoS profiles file '" + given +
+                   "' does not exist or is not a file: pass --config DIR with the folder holding " +
+                   std::string(kProfilesFileName) + " (default " + DefaultConfigDir() + ")");
+  }
+  // One spelling per file, so loading it again from another Participant is a no-op.
+  const std::filesystem::path canonical = std::filesystem::canonical(given, error);
+  profiles_file_ = error ? given : canonical.string();
+
+  fdds::DomainParticipantFactory* factory = fdds::DomainParticipantFactory::get_instance();
+  if (factory->load_XML_profiles_file(profiles_file_) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("DDS QoS profiles file '" + profiles_file_ +
+                   "' could not be loaded: it is not valid Fast DDS 2.9 XML, or its profile names clash with "
+                   "a profiles file already loaded in this process (Fast DDS printed the details above)");
+  }
+  fdds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(options.participant_profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("DDS QoS profiles file '" + profiles_file_ + "' has no participant profile '" +
+                   options.participant_profile + "'");
+  }
+  if (!options.name.empty()) qos.name(options.name);
+  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options.domain_id), qos);
+  if (participant_ == nullptr) {
+    throw DdsError("Fast DDS could not create a participant on domain " + std::to_string(options.domain_id) +
+                   " with profile '" + options.participant_profile + "' of '" + profiles_file_ +
+                   "' (Fast DDS printed the reason above)");
+  }
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    participant_->delete_contained_entities();
+    factory->delete_participant(participant_);
+    participant_ = nullptr;
+    throw DdsError("Fast DDS could not create the publisher/subscriber of the participant on domain " +
+                   std::to_string(options.domain_id));
+  }
+}
+
+ParticipantCore::~ParticipantCore() {
+  if (participant_ == nullptr) return;
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Topic* ParticipantCore::FindOrCreateTopic(const std::string& topic_name, const TypeFactory& make_type) {
+  fdds::TypeSupport type(make_type());
+  const std::string type_name = type.get_type_name();
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto found = topics_.find(topic_name);
+  if (found != topics_.end()) {
+    if (found->second->get_type_name() != type_name) {
+      throw DdsError("DDS topic '" + topic_name + "' already exists with type '" + found->second->get_type_name() +
+                     "', not '" + type_name + "'");
+    }
+    return found->second;
+  }
+  if (!participant_->find_type(type_name)) {
+    if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("Fast DDS refused to register type '" + type_name + "'");
+    }
+  }
+  fdds::Topic* topic = participant_->create_topic(topic_name, type_name, fdds::TOPIC_QOS_DEFAULT);
+  if (topic == nullptr) {
+    throw DdsError("Fast DDS could not create topic '" + topic_name + "' of type '" + type_name + "'");
+  }
+  topics_.emplace(topic_name, topic);
+  return topic;
+}
+
+fdds::DataWriterQos ParticipantCore::WriterQos(const std::string& profile) const {
+  fdds::DataWriterQos qos;
+  if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("DDS QoS profiles file '" + profiles_file_ + "' has no data_writer profile '" + profile + "'");
+  }
+  return qos;
+}
+
+fdds::DataReaderQos ParticipantCore::ReaderQos(const std::string& profile) const {
+  fdds::DataReaderQos qos;
+  if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("DDS QoS profiles file '" + profiles_file_ + "' has no data_reader profile '" + profile + "'");
+  }
+  return qos;
+}
+
+}  // namespace detail
+
+Participant::Participant(ParticipantOptions options)
+    : core_(std::make_shared<detail::ParticipantCore>(options)) {}
+
+Participant::~Participant() = default;
+
+int Participant::domain_id() const { return core_->domain_id(); }
+
+const std::string& Participant::profiles_file() const { return core_->profiles_file(); }
+
+eprosima::fastdds::dds::DomainParticipant* Participant::native() const { return core_->participant(); }
+
+}  // namespace retarget::dds

@@ -1,0 +1,195 @@
+// Cross-process tests of retarget_dds with the QoS of config/dds_profiles.xml: a writer in one
+// process reaches a reader in another, durable topics reach late joiners with the newest
+// samples of every vehicle, telemetry is volatile and its loss is detected by the deadline.
+// The peer is retarget_dds_probe, started and ended by pid (tests/support ChildProcess), on a
+// domain of this test's own (UniqueDomainId).
+#include <signal.h>
+
+#include <chrono>
+#include <map>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "probe_samples.hpp"
+#include "retarget/dds/blocking_queue.hpp"
+#include "retarget/dds/participant.hpp"
+#include "retarget/dds/reader.hpp"
+#include "retarget/dds/writer.hpp"
+#include "retarget/test/child_process.hpp"
+#include "retarget/test/domain_id.hpp"
+
+namespace retarget::dds {
+namespace {
+
+using std::chrono::milliseconds;
+using std::chrono::seconds;
+
+int Domain() { return test::UniqueDomainId(RETARGET_TEST_NAME); }
+
+std::vector<std::string> ProbeCommand(std::vector<std::string> arguments) {
+  std::vector<std::string> argv{RETARGET_PROCESS_RETARGET_DDS_PROBE, "--domain-id", std::to_string(Domain())};
+  argv.insert(argv.end(), arguments.begin(), arguments.end());
+  return argv;
+}
+
+ParticipantOptions Options() {
+  ParticipantOptions options;
+  options.domain_id = Domain();
+  options.name = "multiprocess_test";
+  return options;
+}
+
+template <class T>
+std::vector<T> Collect(Reader<T>& reader, std::size_t count, std::chrono::milliseconds timeout) {
+  std::vector<T> samples;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (samples.size() < count && std::chrono::steady_clock::now() < deadline) {
+    if (auto sample = reader.WaitFor(milliseconds(20))) samples.push_back(std::move(*sample));
+  }
+  return samples;
+}
+
+// Ids received per vehicle, in arrival order.
+template <class T>
+std::map<std::string, std::vector<unsigned long long>> IdsByVehicle(const std::vector<T>& samples) {
+  std::map<std::string, std::vector<unsigned long long>> ids;
+  for (const T& sample : samples) ids[sample.vehicle_id()].push_back(probe::IdOf(sample));
+  return ids;
+}
+
+std::vector<unsigned long long> Range(unsigned long long first, unsigned long long last) {
+  std::vector<unsigned long long> ids;
+  for (auto id = first; id <= last; ++id) ids.push_back(id);
+  return ids;
+}
+
+TEST(MultiProcess, DurableTopicsReachALateJoinerWithTheNewestSamplesOfEveryVehicle) {
+  // The probe publishes 20 samples per vehicle on each durable topic, then stays up.
+  test::ChildProcess probe(ProbeCommand({"--publish", "request,schedule,command,status", "--vehicles", "sc-a,sc-b",
+                                         "--count", "20", "--linger-s", "60"}));
+  ASSERT_TRUE(probe.WaitForStdout("published 160", seconds(30))) << probe.Describe();
+
+  // Only now does this process join.
+  Participant participant(Options());
+  Reader<msg::RetargetRequest> requests(participant);
+  Reader<msg::TorqueSchedule> schedules(participant);
+  Reader<msg::TorqueCommand> commands(participant);
+  Reader<msg::RetargetStatus> statuses(participant);
+  ReaderOptions<msg::RetargetStatus> only_b;
+  only_b.vehicle_ids = {"sc-b"};
+  Reader<msg::RetargetStatus> statuses_of_b(participant, only_b);
+
+  // KEEP_LAST per vehicle: request 8, schedule 8, command 1, status 16 (writer side).
+  const auto request_ids = IdsByVehicle(Collect(requests, 16, seconds(20)));
+  const auto schedule_list = Collect(schedules, 16, seconds(20));
+  const auto command_ids = IdsByVehicle(Collect(commands, 2, seconds(20)));
+  const auto status_ids = IdsByVehicle(Collect(statuses, 32, seconds(20)));
+  const auto b_ids = IdsByVehicle(Collect(statuses_of_b, 16, seconds(20)));
+  // Nothing beyond the depths arrives.
+  std::this_thread::sleep_for(milliseconds(300));
+  EXPECT_FALSE(requests.Take().has_value());
+  EXPECT_FALSE(schedules.Take().has_value());
+  EXPECT_FALSE(commands.Take().has_value());
+  EXPECT_FALSE(statuses.Take().has_value());
+  EXPECT_FALSE(statuses_of_b.Take().has_value());
+
+  for (const char* vehicle : {"sc-a", "sc-b"}) {
+    SCOPED_TRACE(vehicle);
+    EXPECT_EQ(request_ids.at(vehicle), Range(13, 20));
+    EXPECT_EQ(IdsByVehicle(schedule_list).at(vehicle), Range(13, 20));
+    EXPECT_EQ(command_ids.at(vehicle), Range(20, 20));
+    EXPECT_EQ(status_ids.at(vehicle), Range(5, 20));
+  }
+  EXPECT_EQ(b_ids.size(), 1u);
+  EXPECT_EQ(b_ids.at("sc-b"), Range(5, 20));
+  EXPECT_EQ(statuses_of_b.FilteredOutCount(), 16u);
+
+  // The schedules arrived intact (10 segments, lists, scalars).
+  for (const auto& schedule : schedule_list) {
+    const auto expected = probe::ProbeSchedule(schedule.vehicle_id(), static_cast<int>(schedule.request_id()));
+    EXPECT_EQ(schedule, expected) << "schedule " << schedule.vehicle_id() << " " << schedule.request_id();
+  }
+
+  // The probe shuts down cleanly on SIGTERM (process.hpp handlers), exit code 0.
+  const test::ExitStatus status = probe.Stop(seconds(10));
+  EXPECT_TRUE(status.Succeeded()) << probe.Describe();
+  EXPECT_NE(probe.ReadStdout().find("bye"), std::string::npos) << probe.Describe();
+}
+
+TEST(MultiProcess, AWriterHereReachesALateReaderInAnotherProcess) {
+  Participant participant(Options());
+  Writer<msg::RetargetStatus> writer(participant);
+  for (int id = 1; id <= 3; ++id) ASSERT_TRUE(writer.Write(probe::ProbeStatus("sc-c", id)));
+
+  test::ChildProcess probe(ProbeCommand({"--subscribe", "status", "--expect", "3", "--timeout-s", "30"}));
+  const auto status = probe.WaitForExit(seconds(40));
+  ASSERT_TRUE(status.has_value()) << probe.Describe();
+  EXPECT_TRUE(status->Succeeded()) << probe.Describe();
+  const std::string out = probe.ReadStdout();
+  EXPECT_NE(out.find("received sc-c 1\nreceived sc-c 2\nreceived sc-c 3\ndone 3"), std::string::npos)
+      << probe.Describe();
+}
+
+TEST(MultiProcess, ALargeScheduleIsFragmentedAndArrivesIntact) {
+  // 2000 segments: about 64 kB, far beyond one UDP datagram and fastddsgen's nominal bound of 100.
+  test::ChildProcess probe(ProbeCommand({"--publish", "schedule", "--vehicles", "sc-d", "--count", "2",
+                                         "--segments", "2000", "--linger-s", "60"}));
+  ASSERT_TRUE(probe.WaitForStdout("published 2", seconds(30))) << probe.Describe();
+  Participant participant(Options());
+  Reader<msg::TorqueSchedule> reader(participant);
+  const auto received = Collect(reader, 2, seconds(20));
+  ASSERT_EQ(received.size(), 2u) << probe.Describe();
+  for (const auto& schedule : received) {
+    EXPECT_EQ(schedule.segments().size(), 2000u);
+    EXPECT_EQ(schedule, probe::ProbeSchedule("sc-d", static_cast<int>(schedule.request_id()), 2000));
+  }
+  EXPECT_TRUE(probe.Stop(seconds(10)).Succeeded()) << probe.Describe();
+}
+
+TEST(MultiProcess, TelemetryIsVolatile) {
+  test::ChildProcess probe(ProbeCommand({"--publish", "telemetry", "--vehicles", "sc-c", "--count", "5",
+                                         "--rate-hz", "100", "--linger-s", "60"}));
+  ASSERT_TRUE(probe.WaitForStdout("published 5", seconds(30))) << probe.Describe();
+  Participant participant(Options());
+  Reader<msg::Telemetry> reader(participant);
+  ASSERT_TRUE(reader.WaitForWriters(1, seconds(20))) << probe.Describe();
+  EXPECT_FALSE(reader.WaitFor(milliseconds(500)).has_value()) << "telemetry published before joining was replayed";
+  EXPECT_TRUE(probe.Stop(seconds(10)).Succeeded()) << probe.Describe();
+}
+
+TEST(MultiProcess, LostTelemetryIsDetectedByTheReadersDeadline) {
+  Participant participant(Options());
+  auto missed = std::make_shared<BlockingQueue<DeadlineMissed>>();
+  ReaderOptions<msg::Telemetry> options;  // profile: requests 250 ms; the probe offers 100 ms
+  options.on_deadline_missed = [missed](const DeadlineMissed& event) { missed->Push(event); };
+  Reader<msg::Telemetry> reader(participant, options);
+
+  test::ChildProcess probe(ProbeCommand({"--publish", "telemetry", "--vehicles", "sc-c", "--count", "0",
+                                         "--rate-hz", "50", "--wait-readers", "1"}));
+  const auto samples = Collect(reader, 25, seconds(30));
+  ASSERT_EQ(samples.size(), 25u) << probe.Describe();
+  for (std::size_t i = 1; i < samples.size(); ++i) {
+    EXPECT_GT(samples[i].sim_time(), samples[i - 1].sim_time()) << "telemetry out of order";
+  }
+  EXPECT_EQ(reader.IncompatibleQosCount(), 0u);
+  EXPECT_FALSE(missed->TryPop().has_value()) << "deadline missed while telemetry was flowing at 50 Hz";
+
+  // The plant "crashes": killed by pid, no goodbye.
+  probe.Kill();
+  const auto killed = std::chrono::steady_clock::now();
+  const auto event = missed->PopFor(seconds(5));
+  const auto noticed_after = std::chrono::steady_clock::now() - killed;
+  ASSERT_TRUE(event.has_value()) << "no deadline miss within 5 s of killing the writer";
+  EXPECT_EQ(event->vehicle_id, "sc-c");
+  // Requested period 250 ms; allow scheduling slack on a loaded 2-core machine.
+  EXPECT_LT(noticed_after, milliseconds(750));
+  std::cout << "[          ] lost telemetry noticed "
+            << std::chrono::duration<double, std::milli>(noticed_after).count() << " ms after the kill\n";
+}
+
+}  // namespace
+}  // namespace retarget::dds
