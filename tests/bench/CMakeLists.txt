@@ -1,0 +1,1 @@
+# DDS round-trip benchmark: see the commit that fills it in.
