@@ -51,3 +51,13 @@ if(NOT RETARGET_UNIT_ONLY)
   add_executable(plant_sim_demo demo/slew_demo.cpp)
   target_link_libraries(plant_sim_demo PRIVATE retarget_plant_sim_node CLI11::CLI11)
 endif()
+
+if(NOT RETARGET_UNIT_ONLY AND BUILD_TESTING)
+  # Multi-process test: plant_sim as a child process, this test as its DDS client.
+  include(RetargetTesting)
+  retarget_add_integration_test(plant_sim.process
+    SOURCES tests/plant_sim_process_test.cpp
+    LINK retarget_plant_sim_node
+    PROCESSES plant_sim
+    TIMEOUT 120)
+endif()

@@ -426,7 +426,7 @@ CommandOutcome VehicleSimulator::ApplyCommand(std::uint64_t command_id,
   if (segments.front().start_time < s.time) {
     return Refuse(CommandRefusal::kStartInPast,
                   "segment 0 starts at " + Num(segments.front().start_time) +
-                      ", before the current simulation time " + Num(s.time));
+                      ", already past: the current simulation time is " + Num(s.time));
   }
   if (segments.back().end_time > s.time + s.limits.max_horizon) {
     return Refuse(CommandRefusal::kBeyondHorizon,

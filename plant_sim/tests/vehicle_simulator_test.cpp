@@ -298,7 +298,7 @@ TEST_F(RefusalTest, SegmentsOutOfOrder) {
 
 TEST_F(RefusalTest, StartInThePast) {
   ExpectRefused({{1.25, 3, 0.1, 0}}, CommandRefusal::kStartInPast,
-                "segment 0 starts at 1.25, before the current simulation time 1.5");
+                "segment 0 starts at 1.25, already past: the current simulation time is 1.5");
 }
 
 TEST_F(RefusalTest, BeyondHorizon) {

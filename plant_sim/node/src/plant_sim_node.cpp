@@ -24,6 +24,12 @@ sim::PlantSimulation BuildPlant(const config::Fleet& fleet, const sim::PlantSimS
   return plant;
 }
 
+dds::ReaderOptions<msg::TorqueCommand> CommandReaderOptions() {
+  dds::ReaderOptions<msg::TorqueCommand> options;
+  options.receive_durable_history = false;  // never a previous run's command (see the header)
+  return options;
+}
+
 dds::WriterOptions TelemetryWriterOptions(const sim::PlantSimSettings& settings) {
   dds::WriterOptions options;
   if (!settings.as_fast_as_possible) {
@@ -98,8 +104,7 @@ PlantSimNode::PlantSimNode(dds::Participant& participant, const config::Fleet& f
                            const sim::PlantSimSettings& settings)
     : settings_(settings),
       plant_(BuildPlant(fleet, settings)),
-      start_stamp_s_(dds::WallClockSeconds()),
-      commands_(participant),
+      commands_(participant, CommandReaderOptions()),
       telemetry_(participant, TelemetryWriterOptions(settings)),
       status_(participant) {
   if (!(settings.telemetry_rate_hz > 0.0 && std::isfinite(settings.telemetry_rate_hz))) {
@@ -192,16 +197,6 @@ void PlantSimNode::ApplyCommand(const msg::TorqueCommand& m, double sim_now) {
     return std::isfinite(error) ? error : 0.0;
   };
   const std::string label = "command " + std::to_string(command.command_id);
-  if (m.stamp_s() < start_stamp_s_) {
-    ++commands_refused_;
-    const std::string reason = label + " refused (stale): stamped " + Fixed(m.stamp_s()) +
-                               " s, before this plant started at " + Fixed(start_stamp_s_) +
-                               " s (a leftover of another run)";
-    std::fprintf(stderr, "plant_sim: %s: %s\n", command.vehicle_id.c_str(), reason.c_str());
-    PublishStatus(command.vehicle_id, command.request_id, command.command_id,
-                  msg::RetargetState::REJECTED, reason, pointing_error());
-    return;
-  }
   const sim::CommandOutcome outcome = plant_.HandleCommand(command, sim_now);
   if (outcome.accepted()) {
     ++commands_accepted_;

@@ -1,9 +1,10 @@
 // The plant simulator on the bus: adapts sim::PlantSimulation to DDS (PX4 shape: this is the
 // shell, retarget_sim the algorithm).
 //
-// Reads:  retarget/command (TorqueCommand). Commands stamped (stamp_s, wall clock) before
-//         this node started are leftovers of another run replayed by the durable QoS: they
-//         are refused, never executed.
+// Reads:  retarget/command (TorqueCommand), VOLATILE: only commands written after the
+//         reader matched their writer. A restarted plant starts again at simulation time 0,
+//         so the newest command of a previous run (which the writer keeps for durable
+//         readers) is in another time base and must never be executed.
 // Writes: retarget/telemetry (Telemetry of every vehicle at each sample time, a fixed rate in
 //         simulation time), retarget/status (RetargetStatus, source "plant_sim"): REJECTED
 //         with the reason for every refused command (unknown vehicle, torque beyond the
@@ -98,7 +99,6 @@ class PlantSimNode {
 
   sim::PlantSimSettings settings_;
   sim::PlantSimulation plant_;
-  double start_stamp_s_ = 0.0;  // wall clock at construction: older commands are stale
   std::uint64_t sample_index_ = 0;
   std::atomic<double> sim_time_{0.0};
 
