@@ -1,1 +1,14 @@
-# DDS round-trip benchmark: see the commit that fills it in.
+# Benchmarks of the DDS layer (programs that print figures; never timed tests).
+#
+# retarget_dds_roundtrip (library): RunDdsRoundTrip() + RunEchoPeerIfRequested(), so the
+#   end-to-end latency bench of issue 4 can measure the bare DDS round trip in the same run:
+#   link it, call RunEchoPeerIfRequested(argc, argv) first in main(), then RunDdsRoundTrip().
+# retarget_bench_dds_roundtrip (program): the same, stand-alone.
+#   Run:  <build>/tests/bench/retarget_bench_dds_roundtrip [--round-trips 1000] [--segments 10] [--json]
+add_library(retarget_dds_roundtrip STATIC dds_roundtrip.cpp)
+target_include_directories(retarget_dds_roundtrip PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(retarget_dds_roundtrip PUBLIC retarget_dds PRIVATE retarget_test_support)
+
+add_executable(retarget_bench_dds_roundtrip dds_roundtrip_bench.cpp)
+target_link_libraries(retarget_bench_dds_roundtrip PRIVATE
+  retarget_dds_roundtrip retarget_test_support CLI11::CLI11 nlohmann_json::nlohmann_json)
