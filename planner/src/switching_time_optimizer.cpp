@@ -515,7 +515,8 @@ class StoEvaluator {
 struct CallbackData {
   StoEvaluator* evaluator = nullptr;
   nlopt_opt opt = nullptr;
-  std::string failure;
+  std::string failure;        // last propagation failure
+  int failed_evaluations = 0;
 };
 
 double ObjectiveCallback(unsigned n, const double* z, double* grad, void* /*data*/) {
@@ -526,11 +527,17 @@ double ObjectiveCallback(unsigned n, const double* z, double* grad, void* /*data
   return z[n - 1];
 }
 
-const Evaluation* EvaluateOrStop(CallbackData* d, const double* z) {
+// A propagation that fails (step budget: an iterate spinning the links up far from any
+// solution) is answered with a large residual and a zero gradient, so that SLSQP's line search
+// backtracks instead of stopping; after too many failures the run is stopped.
+constexpr double kFailedResidual = 1e3;
+constexpr int kMaxFailedEvaluations = 40;
+
+const Evaluation* EvaluateOrBacktrack(CallbackData* d, const double* z) {
   const Evaluation& ev = d->evaluator->Evaluate(z);
   if (!ev.ok) {
     d->failure = ev.error;
-    nlopt_force_stop(d->opt);
+    if (++d->failed_evaluations > kMaxFailedEvaluations) nlopt_force_stop(d->opt);
     return nullptr;
   }
   return &ev;
@@ -538,9 +545,9 @@ const Evaluation* EvaluateOrStop(CallbackData* d, const double* z) {
 
 void EqualityCallback(unsigned m, double* result, unsigned n, const double* z, double* grad, void* data) {
   auto* d = static_cast<CallbackData*>(data);
-  const Evaluation* ev = EvaluateOrStop(d, z);
+  const Evaluation* ev = EvaluateOrBacktrack(d, z);
   if (!ev) {
-    std::fill(result, result + m, 0.0);
+    std::fill(result, result + m, kFailedResidual);
     if (grad) std::fill(grad, grad + m * n, 0.0);
     return;
   }
@@ -558,7 +565,8 @@ struct NloptRun {
   nlopt_result code = NLOPT_FAILURE;
   std::vector<double> z;
   int evaluations = 0;
-  std::string failure;  // integration failure text, if any
+  std::string failure;  // last propagation failure text, if any
+  int failed_evaluations = 0;
 };
 
 NloptRun RunSlsqp(const SwitchingTimeProblem& problem, const SwitchingTimeOptions& options,
@@ -592,6 +600,7 @@ NloptRun RunSlsqp(const SwitchingTimeProblem& problem, const SwitchingTimeOption
   run.z = std::move(z0);
   run.evaluations = evaluator.evaluations();
   run.failure = data.failure;
+  run.failed_evaluations = data.failed_evaluations;
   return run;
 }
 
@@ -636,31 +645,53 @@ void Recheck(const SwitchingTimeProblem& problem, const SwitchingTimeOptions& op
                             ShortestArc(s.schedule.u2.switch_times, s.final_time));
 }
 
-// First-order optimality at a feasible point with no active inequality: the least-squares
-// residual of grad t_f + J^T lambda = 0, J the Jacobian of the equality constraints
-// (Eqs. (11), (12)) with respect to (switch times, t_f). grad t_f = e_last has norm 1.
-double StationarityResidual(const SwitchingTimeProblem& problem, const BangBangSchedule& schedule, double tol) {
+// KKT multipliers nu of min t_f s.t. c(x(t_f)) = 0 (c: the free rates of (11) and (12)) at a
+// feasible point with no active inequality, by least squares on grad t_f + J^T nu = 0
+// (J = dc/dz, z = switch times and t_f, |grad t_f| = 1). Returns the residual norm and the
+// implied final costate lambda(t_f) = (dc/dx)^T nu: for L = t_f + nu^T c, dL/d tau = 0 is
+// H_ui(tau) = 0 at each switch and dL/d t_f = 0 is H(t_f) = 1 + lambda^T f = 0, Eq. (23).
+struct Multipliers {
+  double stationarity_residual = 0.0;
+  State final_costate = State::Zero();
+};
+
+Multipliers KktMultipliers(const SwitchingTimeProblem& problem, const BangBangSchedule& schedule, double tol) {
   State xf;
   const Eigen::Matrix<double, 4, Eigen::Dynamic> S =
       FinalStateSensitivity(problem.vehicle, problem.initial_state, schedule, tol, &xf);
   const std::vector<int> rates = RateIndices(problem.vehicle.model);
   const int nz = static_cast<int>(S.cols());
   const int m = static_cast<int>(rates.size()) + 1;
-  Eigen::MatrixXd J(m, nz);
-  for (int r = 0; r < m - 1; ++r) J.row(r) = S.row(rates[r]);
-  J.row(m - 1) = core::PointingResidualGradient(problem.target, xf).transpose() * S;
+  Eigen::Matrix<double, Eigen::Dynamic, 4> dc_dx = Eigen::Matrix<double, Eigen::Dynamic, 4>::Zero(m, 4);
+  for (int r = 0; r < m - 1; ++r) dc_dx(r, rates[r]) = 1.0;
+  dc_dx.row(m - 1) = core::PointingResidualGradient(problem.target, xf).transpose();
+  const Eigen::MatrixXd J = dc_dx * S;
   Eigen::VectorXd grad = Eigen::VectorXd::Zero(nz);
   grad(nz - 1) = 1.0;
-  const Eigen::VectorXd lambda = J.transpose().colPivHouseholderQr().solve(-grad);
-  return (grad + J.transpose() * lambda).norm();
+  const Eigen::VectorXd nu = J.transpose().colPivHouseholderQr().solve(-grad);
+  Multipliers out;
+  out.stationarity_residual = (grad + J.transpose() * nu).norm();
+  out.final_costate = dc_dx.transpose() * nu;
+  return out;
 }
 
 // Fills summary.stationarity_residual; true when it exceeds the tolerance.
 bool StationarityCheckFails(const SwitchingTimeProblem& problem, const BangBangSchedule& schedule,
                             const SwitchingTimeOptions& options, SwitchingTimeSummary& summary) {
-  summary.stationarity_residual = StationarityResidual(problem, schedule, options.integration_tolerance);
+  summary.stationarity_residual = KktMultipliers(problem, schedule, options.integration_tolerance).stationarity_residual;
   ++summary.integrations;
   return !(summary.stationarity_residual <= options.stationarity_tolerance);
+}
+
+// Toggles the sign of a control on [a, b] within [0, tf].
+void FlipInterval(ControlSchedule& c, double a, double b, double tf) {
+  if (a <= 0.0) {
+    c.initial_sign = -c.initial_sign;
+  } else {
+    c.switch_times.push_back(a);
+  }
+  if (b < tf) c.switch_times.push_back(b);
+  std::sort(c.switch_times.begin(), c.switch_times.end());
 }
 
 }  // namespace
@@ -861,6 +892,7 @@ std::string SwitchingTimeSummary::BriefReport() const {
       << " tf=" << Fixed(final_time, 12) << " u1=" << TimesToString(schedule.u1.switch_times)
       << " u2=" << TimesToString(schedule.u2.switch_times) << " residual=" << Sci(MaxResidual(), 1)
       << " kkt=" << Sci(stationarity_residual, 1) << " evals=" << evaluations << " restarts=" << restarts << " " << Fixed(solve_time_ms, 2) << " ms";
+  if (sign_check.computed) out << " sign_violation=" << Sci(sign_check.violation, 1);
   if (requested_structure != effective_structure) out << " (asked " << requested_structure.ToString() << ")";
   if (!IsConverged()) out << " -- " << message;
   return out.str();
@@ -935,9 +967,10 @@ SwitchingTimeSummary SolveSwitchingTimes(const SwitchingTimeProblem& problem, co
     summary.schedule = schedule;
     summary.final_time = schedule.final_time;
     summary.effective_structure = current.structure;
-    if (!run.failure.empty()) {
+    if (run.failed_evaluations > kMaxFailedEvaluations) {
       summary.status = SwitchingTimeStatus::kIntegrationFailure;
-      summary.message = "propagation failed during SLSQP: " + run.failure;
+      summary.message = "stopped after " + std::to_string(run.failed_evaluations) +
+                        " failed propagations during SLSQP; last: " + run.failure;
       break;
     }
     try {
@@ -1011,6 +1044,100 @@ SwitchingTimeSummary SolveSwitchingTimes(const SwitchingTimeProblem& problem, co
   return summary;
 }
 
+SwitchingSignCheck CheckSwitchingSigns(const SwitchingTimeProblem& problem, const BangBangSchedule& schedule,
+                                       int samples, double tolerance) {
+  problem.Validate();
+  schedule.Validate();
+  if (samples < 2) ThrowInvalid("sign check needs at least 2 samples, got " + std::to_string(samples));
+  if (!(tolerance > 0.0 && tolerance <= 1e-3)) {
+    ThrowInvalid("sign check tolerance must be in (0, 1e-3], got " + Num(tolerance));
+  }
+  const Vehicle& v = problem.vehicle;
+  const Multipliers mult = KktMultipliers(problem, schedule, tolerance);
+  // Arcs of the schedule, cut further at the sample times.
+  std::vector<ArcBoundary> events;
+  std::vector<Arc> arcs;
+  BuildArcs(schedule.u1.initial_sign, schedule.u1.switch_times.data(),
+            static_cast<int>(schedule.u1.switch_times.size()), schedule.u2.initial_sign,
+            schedule.u2.switch_times.data(), static_cast<int>(schedule.u2.switch_times.size()),
+            schedule.final_time, 0, events, arcs);
+  const double tf = schedule.final_time;
+  std::vector<Arc> pieces;
+  for (const Arc& arc : arcs) {
+    double start = arc.start;
+    const int first = static_cast<int>(std::ceil(arc.start / tf * (samples - 1)));
+    for (int k = std::max(first, 0); k < samples; ++k) {
+      const double t = tf * k / (samples - 1);
+      if (t <= start) continue;
+      if (t >= arc.end) break;
+      pieces.push_back(Arc{start, t, arc.u});
+      start = t;
+    }
+    pieces.push_back(Arc{start, arc.end, arc.u});
+  }
+  const size_t n = pieces.size();
+  std::vector<core::StateJacobian> transitions(n);
+  std::vector<State> starts(n);
+  Augmented y;
+  y.col(0) = problem.initial_state;
+  double step = 0.25;
+  PropagationStats stats;
+  for (size_t k = 0; k < n; ++k) {
+    starts[k] = y.col(0);
+    const Control u = pieces[k].u;
+    y.rightCols<4>().setIdentity();
+    auto rhs = [&](const Augmented& a) -> Augmented {
+      Augmented d;
+      const State x = a.col(0);
+      d.col(0) = core::StateDerivative(v, x, u);
+      d.rightCols<4>() = core::StateJacobianOf(v, x, u) * a.rightCols<4>();
+      return d;
+    };
+    auto norm = [tolerance](const Augmented& d, const Augmented& a) {
+      return StateErrorNorm(d.col(0), a.col(0), tolerance);
+    };
+    IntegrateArc(rhs, norm, y, pieces[k].end - pieces[k].start, step, 100000, stats);
+    transitions[k] = y.rightCols<4>();
+  }
+  const State xf = y.col(0);
+  // lambda(start of piece k) = Phi(t_f, start_k)^T lambda(t_f), walking back from t_f.
+  const bool drives[2] = {DrivesU1(v.model), DrivesU2(v.model)};
+  std::vector<Eigen::Vector2d> switching(n);
+  State lambda = mult.final_costate;
+  for (size_t k = n; k-- > 0;) {
+    lambda = transitions[k].transpose() * lambda;
+    for (int i = 0; i < 2; ++i) {
+      Control plus = Control::Zero(), minus = Control::Zero();
+      plus(i) = 1.0;
+      minus(i) = -1.0;
+      const State g = 0.5 * (core::StateDerivative(v, starts[k], plus) - core::StateDerivative(v, starts[k], minus));
+      switching[k](i) = drives[i] ? lambda.dot(g) : 0.0;
+    }
+  }
+  SwitchingSignCheck out;
+  out.computed = true;
+  out.final_costate = mult.final_costate;
+  out.stationarity_residual = mult.stationarity_residual;
+  out.hamiltonian_final = 1.0 + mult.final_costate.dot(core::StateDerivative(v, xf, arcs.back().u));
+  out.violation = -kInf;
+  for (int i = 0; i < 2; ++i) {
+    if (!drives[i]) continue;
+    double scale = 0.0;
+    for (size_t k = 0; k < n; ++k) scale = std::max(scale, std::abs(switching[k](i)));
+    if (!(scale > 0.0)) continue;
+    for (size_t k = 0; k < n; ++k) {
+      if (pieces[k].end <= pieces[k].start) continue;  // zero-length piece at a coincident switch
+      const double value = pieces[k].u(i) * switching[k](i) / scale;
+      if (value > out.violation) {
+        out.violation = value;
+        out.control = i;
+        out.time = pieces[k].start;
+      }
+    }
+  }
+  return out;
+}
+
 std::vector<BangBangStructure> DefaultStructures(Model model) {
   std::vector<BangBangStructure> out;
   if (model == Model::A || model == Model::B) {
@@ -1047,6 +1174,18 @@ std::vector<BangBangStructure> DefaultStructures(Model model) {
 bool StructureSearchOptions::IsValid(std::string* error) const {
   if (starts_per_structure < 1 || starts_per_structure > 100) {
     if (error) *error = "starts_per_structure must be in [1, 100], got " + std::to_string(starts_per_structure);
+    return false;
+  }
+  if (max_refinements < 0 || max_refinements > 20) {
+    if (error) *error = "max_refinements must be in [0, 20], got " + std::to_string(max_refinements);
+    return false;
+  }
+  if (!(sign_violation_tolerance > 0.0)) {
+    if (error) *error = "sign_violation_tolerance must be > 0, got " + Num(sign_violation_tolerance);
+    return false;
+  }
+  if (sign_check_samples < 2) {
+    if (error) *error = "sign_check_samples must be >= 2, got " + std::to_string(sign_check_samples);
     return false;
   }
   for (const BangBangStructure& s : structures) {
@@ -1134,6 +1273,33 @@ StructureSearchSummary SearchSwitchingStructures(const Vehicle& vehicle, const S
         (c.final_time <= out.best.final_time * (1.0 + 1e-12) && switches(c) < switches(out.best))) {
       out.best = c;
       out.found = true;
+    }
+  }
+  // Pontryagin sign check of the best; where (18) is violated, add a switch pair there.
+  if (out.found && options.max_refinements > 0) {
+    out.best.sign_check = CheckSwitchingSigns({vehicle, initial_state, target, out.best.effective_structure},
+                                              out.best.schedule, options.sign_check_samples,
+                                              options.solver.integration_tolerance);
+    for (int round = 0; round < options.max_refinements; ++round) {
+      const SwitchingSignCheck& check = out.best.sign_check;
+      if (!(check.violation > options.sign_violation_tolerance)) break;
+      BangBangSchedule refined = out.best.schedule;
+      const double tf = refined.final_time;
+      const double half_width = 0.01 * tf;
+      FlipInterval(check.control == 0 ? refined.u1 : refined.u2, check.time - half_width, check.time + half_width, tf);
+      problem.structure = refined.Structure();
+      SwitchingTimeGuess guess{tf, refined.u1.switch_times, refined.u2.switch_times};
+      SwitchingTimeSummary r = SolveSwitchingTimes(problem, guess, options.solver);
+      ++out.solves;
+      ++out.refinements;
+      out.integrations += r.integrations;
+      if (r.IsConverged()) {
+        r.sign_check = CheckSwitchingSigns({vehicle, initial_state, target, r.effective_structure}, r.schedule,
+                                           options.sign_check_samples, options.solver.integration_tolerance);
+      }
+      out.candidates.push_back(r);
+      if (!r.IsConverged() || !(r.final_time < out.best.final_time)) break;
+      out.best = r;
     }
   }
   out.runner_up_relative_gap = kInf;

@@ -371,6 +371,40 @@ TEST(StructureSearch, ReplansFromAMovingState) {
   ExpectFeasibleOnRecheck({v, x0, t, r.best.effective_structure}, r.best);
 }
 
+TEST(SwitchingSignCheck, FlagsAStructureThatMissesASwitchPairAndPassesTheOptimum) {
+  // Model C, R = 100, Psi = 55.3 deg: the one-switch-per-control solution is a KKT point of
+  // its structure, but H_u1 changes sign late in the slew, so (18) fails there and a
+  // narrow extra u1 pair makes the slew faster. The search must find that faster schedule,
+  // which then passes the check.
+  SwitchingTimeProblem p;
+  p.vehicle = MakeVehicle(Model::C);
+  p.target = MakeTarget(55.3, 100.0);
+  p.structure.u1 = {-1, 1};
+  p.structure.u2 = {+1, 1};
+  const SwitchingTimeSummary one = SolveSwitchingTimes(p, SwitchingTimeGuess{0.7, {0.35}, {0.25}});
+  ExpectFeasibleOnRecheck(p, one);
+  const SwitchingSignCheck bad = CheckSwitchingSigns(p, one.schedule);
+  ASSERT_TRUE(bad.computed);
+  EXPECT_GT(bad.violation, 1e-4);
+  EXPECT_EQ(bad.control, 0);
+  EXPECT_GT(bad.time, 0.8 * one.final_time);
+  EXPECT_LT(std::abs(bad.hamiltonian_final), 1e-8);  // H(t_f) = 0, Eq. (23), from the KKT point
+
+  const StructureSearchSummary r = SearchSwitchingStructures(p.vehicle, p.initial_state, p.target);
+  ASSERT_TRUE(r.found);
+  ASSERT_TRUE(r.best.sign_check.computed);
+  EXPECT_LT(r.best.sign_check.violation, 1e-6) << r.BriefReport();
+  EXPECT_LT(r.best.final_time, one.final_time * (1 - 1e-7)) << r.BriefReport();
+  EXPECT_EQ(r.best.effective_structure.u1.switch_count, 3) << r.BriefReport();
+  ExpectFeasibleOnRecheck({p.vehicle, p.initial_state, p.target, r.best.effective_structure}, r.best);
+
+  // At 45 deg the one-switch solution satisfies (18) everywhere.
+  p.target = MakeTarget(45.0, 100.0);
+  const SwitchingTimeSummary good = SolveSwitchingTimes(p, SwitchingTimeGuess{0.6, {0.3}, {0.2}});
+  ExpectFeasibleOnRecheck(p, good);
+  EXPECT_LT(CheckSwitchingSigns(p, good.schedule).violation, 1e-8);
+}
+
 // ------------------------------------------------------------------------------------------
 // Bad input
 

@@ -203,6 +203,33 @@ enum class SwitchingTimeStatus {
 /// "converged", "constraints_violated", ...
 std::string_view SwitchingTimeStatusName(SwitchingTimeStatus status);
 
+/// Pontryagin's sign condition along a switching-time solution. The STO fixes the control
+/// structure, so its KKT conditions only give H_ui(tau) = 0 at the switches (and H(t_f) = 0,
+/// Eq. (23)); they cannot see a switch pair missing elsewhere. This check recovers the costate
+/// from the KKT multipliers nu of the equality constraints, lambda(t_f) = (dc/dx)^T nu, carries
+/// it back with the arcs' state transition matrices, lambda(t) = Phi(t_f, t)^T lambda(t_f) (no
+/// costate equation is integrated), and evaluates the switching functions
+/// H_ui(t) = lambda(t)^T g_i(x(t)) (Eqs. (16)-(17) up to a positive factor) on a grid. The
+/// minimum principle (18) needs u_i(t) H_ui(t) <= 0 everywhere; a positive value means that
+/// flipping u_i around that time shortens t_f, i.e. a faster structure exists.
+struct SwitchingSignCheck {
+  bool computed = false;  ///< false until CheckSwitchingSigns ran
+  /// max over sample times and driven controls of u_i(t) H_ui(t) / max_t |H_ui(t)|:
+  /// <= ~0 when (18) holds, > 0 when it is violated somewhere.
+  double violation = 0.0;
+  int control = -1;        ///< control of the worst sample: 0 for u1, 1 for u2
+  double time = 0.0;       ///< time of the worst sample, time unit
+  double hamiltonian_final = 0.0;  ///< 1 + lambda(t_f)^T f(x(t_f), u(t_f)), 0 at a KKT point
+  core::State final_costate = core::State::Zero();  ///< lambda(t_f) from the multipliers
+  double stationarity_residual = 0.0;  ///< || grad t_f + J^T nu || (see SwitchingTimeOptions)
+};
+
+/// Runs the sign check of SwitchingSignCheck on `schedule` (a feasible solution of `problem`,
+/// e.g. SwitchingTimeSummary::schedule) with `samples` uniform sample times plus the arc ends.
+/// Throws std::invalid_argument for a bad problem or schedule, or samples < 2.
+SwitchingSignCheck CheckSwitchingSigns(const SwitchingTimeProblem& problem, const BangBangSchedule& schedule,
+                                       int samples = 256, double tolerance = 1e-12);
+
 /// Everything SolveSwitchingTimes() found out.
 struct SwitchingTimeSummary {
   SwitchingTimeStatus status = SwitchingTimeStatus::kSolverFailure;
@@ -219,6 +246,9 @@ struct SwitchingTimeSummary {
   bool points_at_target = false;   ///< core::PointsAtTarget at t_f
   double shortest_arc = 0.0;       ///< shortest constant-sign arc of either control, time unit
   double stationarity_residual = 0.0;  ///< first-order optimality residual (see options); 0 if not reached
+  /// Pontryagin sign check; computed only by SearchSwitchingStructures (for its best) or on
+  /// request (CheckSwitchingSigns), else computed == false.
+  SwitchingSignCheck sign_check;
   int evaluations = 0;             ///< SLSQP evaluations (integrations with sensitivities)
   int integrations = 0;            ///< all propagations, including the re-checks
   int restarts = 0;                ///< re-solves after a collapsed arc or a loose stop
@@ -265,9 +295,19 @@ struct StructureSearchOptions {
   unsigned seed = 20240601u;
   /// Options of each solve.
   SwitchingTimeOptions solver;
+  /// After the search, check the best candidate's signs against Pontryagin's principle
+  /// (CheckSwitchingSigns); where they are violated, flip the control around the worst time
+  /// (a new switch pair) and solve again, up to this many times. 0 disables the check.
+  int max_refinements = 4;
+  /// Sign violation (see SwitchingSignCheck::violation) above which the best candidate is
+  /// refined. Numerical noise near the switches is ~1e-8.
+  double sign_violation_tolerance = 1e-6;
+  /// Samples of the sign check.
+  int sign_check_samples = 256;
 
-  /// True when starts_per_structure is in [1, 100], every structure is well formed and the
-  /// solver options are valid; otherwise false with *error naming the problem.
+  /// True when starts_per_structure is in [1, 100], max_refinements in [0, 20],
+  /// sign_violation_tolerance > 0, sign_check_samples >= 2, every structure is well formed
+  /// and the solver options are valid; otherwise false with *error naming the problem.
   bool IsValid(std::string* error) const;
 };
 
@@ -276,12 +316,13 @@ struct StructureSearchSummary {
   bool found = false;             ///< at least one candidate converged
   SwitchingTimeSummary best;      ///< the fastest converged candidate (if found)
   /// Per requested structure, its fastest converged run, or its last failure when none
-  /// converged; in the order of the requested structures.
+  /// converged; in the order of the requested structures; then one entry per refinement.
   std::vector<SwitchingTimeSummary> candidates;
   /// (t_f of the fastest candidate with a different effective structure - best t_f) / best
   /// t_f; +infinity when no other structure converged. Small values mean the optimum is
   /// nearly shared by two structures (near a structure change).
   double runner_up_relative_gap = 0.0;
+  int refinements = 0;            ///< switch pairs inserted after a failed sign check
   int solves = 0;                 ///< SolveSwitchingTimes calls
   int integrations = 0;           ///< propagations over all solves
   double solve_time_ms = 0.0;     ///< wall time of the whole search
