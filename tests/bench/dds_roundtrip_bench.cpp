@@ -22,10 +22,10 @@ int main(int argc, char** argv) {
   int domain_id = -1;
   std::string config_dir = retarget::dds::DefaultConfigDir();
   bool json = false;
-  app.add_option("--round-trips", options.round_trips, "measured round trips")->check(CLI::PositiveNumber);
-  app.add_option("--warmup", options.warmup, "round trips before measuring")->check(CLI::NonNegativeNumber);
+  app.add_option("--round-trips", options.round_trips, "measured round trips")->check(CLI::Range(1, 100000000));
+  app.add_option("--warmup", options.warmup, "round trips before measuring")->check(CLI::Range(0, 100000000));
   app.add_option("--segments", options.segments, "segments per TorqueSchedule (10 = a typical plan)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 100000));
   app.add_option("--domain-id", domain_id, "DDS domain (default: a free one, see UniqueDomainId)")
       ->check(CLI::Range(0, retarget::dds::kMaxDomainId));
   app.add_option("--config", config_dir, "folder holding dds_profiles.xml");

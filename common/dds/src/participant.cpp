@@ -15,6 +15,15 @@
 #error "RETARGET_DEFAULT_CONFIG_DIR must be defined (common/dds/CMakeLists.txt sets it)"
 #endif
 
+// AddressSanitizer builds (RETARGET_SANITIZE): libfastrtps 2.9.1 itself deletes an object
+// through the wrong type in RTPSWriter::~RTPSWriter (ASan "new-delete-type-mismatch", 88 vs 56
+// bytes), so every program deleting a DataWriter would abort. Only that one check is turned off,
+// only in ASan builds of programs linking retarget_dds (this file is always linked: every
+// program needs a Participant); ASAN_OPTIONS given at run time still take precedence.
+#if defined(__SANITIZE_ADDRESS__)
+extern "C" const char* __asan_default_options() { return "new_delete_type_mismatch=0"; }
+#endif
+
 namespace retarget::dds {
 
 namespace fdds = eprosima::fastdds::dds;
