@@ -41,6 +41,10 @@
 
 namespace retarget::planner {
 
+namespace detail {
+class WarmStartCache;  // planner.cpp
+}  // namespace detail
+
 using Costate = Eigen::Vector4d;  ///< lambda = (lambda1..lambda4), Eq. (14); lambda0 = 1
 
 /// What to solve: point link 2 of `vehicle` at `target` in minimum time, from
@@ -94,10 +98,14 @@ struct PlannerOptions {
   double singular_arc_min_duration = 0.02;
 
   // --- Search --------------------------------------------------------------------------------
-  /// Run the minimizing-boundary-condition method of Sec. IV (two NLopt SLSQP steps) on
-  /// cold starts before the Newton polish. Off: Newton with continuation only (faster on
-  /// easy targets, less robust far from the guess).
+  /// Use the minimizing-boundary-condition method of Sec. IV (two NLopt SLSQP steps: min
+  /// H^2 s.t. (26), then s.t. (26) and (22)) on a cold guess when the direct Newton solves
+  /// from it fail, before falling back to continuation. Off: skip it (faster failures).
   bool use_minimizing_boundary_condition = true;
+  /// Run the minimizing-boundary-condition method first on every cold guess, as the paper
+  /// does, and polish its result with Newton. Slower (each SLSQP evaluation needs a
+  /// finite-difference gradient: ~100 integrations per solve); for reproducing Sec. IV.
+  bool minimizing_boundary_condition_first = false;
   /// Maximum iterations of each NLopt step of Sec. IV. More: slower failures.
   int max_mbc_iterations = 60;
   /// Maximum Newton iterations of the final polish (per candidate, per continuation step).
@@ -261,9 +269,8 @@ class Planner {
   void ClearCache();
 
  private:
-  struct Cache;
   PlannerOptions options_;
-  std::unique_ptr<Cache> cache_;
+  std::unique_ptr<detail::WarmStartCache> cache_;
 };
 
 /// One cold solve with the given options (no cache). Never throws: invalid options or

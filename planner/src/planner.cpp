@@ -1,0 +1,943 @@
+#include "retarget/planner/planner.hpp"
+
+#include "retarget/planner/extremal.hpp"
+#include "solver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <list>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+
+namespace retarget::planner {
+namespace {
+
+using core::Model;
+using detail::Deadline;
+using detail::Extremal;
+using detail::SearchSettings;
+using detail::ShootingProblem;
+using detail::WorkCounters;
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string Num(double v, int precision = 17) {
+  std::ostringstream out;
+  out.precision(precision);
+  out << v;
+  return out.str();
+}
+
+bool AtRest(const core::State& x) { return x(1) == 0.0 && x(3) == 0.0; }
+
+// ------------------------------------------------------------------------------------------
+// Canonical frame: shoulder angle shifted to 0 (the dynamics do not depend on x1, the
+// pointing condition only on Psi - x1), and mirrored so that the turn is >= 0 (the dynamics
+// are odd in (x, u): a negative turn mirrors a positive one).
+struct Frame {
+  double shoulder_offset = 0.0;  // x1(0) of the original problem
+  double sign = 1.0;             // -1 when mirrored
+  double turn = 0.0;             // estimated turn of link 2 in the canonical frame, [0, pi]
+  ShootingProblem canonical;
+
+  core::State StateOut(const core::State& x) const {
+    core::State y = sign * x;
+    y(0) += shoulder_offset;
+    return y;
+  }
+};
+
+// Bearing of the target from the elbow, minus link 2's absolute angle, in the shifted frame:
+// the turn link 2 would make if the shoulder stayed put.
+double EstimatedTurn(const core::Target& target, const core::State& x_shifted) {
+  const double inv_r = target.InverseDistance();
+  const double bearing = std::atan2(std::sin(target.angle_rad) - inv_r * std::sin(x_shifted(0)),
+                                    std::cos(target.angle_rad) - inv_r * std::cos(x_shifted(0)));
+  return core::WrapAngle(bearing - x_shifted(0) - x_shifted(2));
+}
+
+Frame MakeFrame(const PlanningProblem& problem) {
+  Frame f;
+  f.shoulder_offset = problem.initial_state(0);
+  core::State x = problem.initial_state;
+  x(0) = 0.0;
+  core::Target target = problem.target;
+  target.angle_rad = core::WrapAngle(problem.target.angle_rad - f.shoulder_offset);
+  double turn = EstimatedTurn(target, x);
+  if (turn < 0.0) {
+    f.sign = -1.0;
+    x = -x;
+    target.angle_rad = -target.angle_rad;
+    turn = -turn;
+  }
+  f.turn = turn;
+  f.canonical.vehicle = problem.vehicle;
+  f.canonical.initial_state = x;
+  f.canonical.target = target;
+  return f;
+}
+
+SearchSettings SettingsFrom(const PlannerOptions& o) {
+  SearchSettings s;
+  s.search_tolerance = o.search_integration_tolerance;
+  s.final_tolerance = o.integration_tolerance;
+  s.polish_residual = std::max(std::min(1e-2 * o.boundary_tolerance, 1e-11),
+                               50.0 * o.integration_tolerance);
+  s.max_switches = o.max_switches;
+  s.max_newton_iterations = o.max_newton_iterations;
+  s.max_mbc_iterations = o.max_mbc_iterations;
+  s.use_mbc = o.use_minimizing_boundary_condition;
+  s.mbc_first = o.minimizing_boundary_condition_first;
+  return s;
+}
+
+// ------------------------------------------------------------------------------------------
+// Closed forms of models A and B.
+
+struct DoubleIntegratorSlew {
+  double final_time, switch_time, initial_sign;
+};
+
+// Minimum time for q'' = a u, |u| <= 1, from (0, v0) to (d, 0).
+DoubleIntegratorSlew MinimumTimeSlew(double d, double v0, double a) {
+  const double stopping = v0 * std::abs(v0) / (2.0 * a);
+  const double sign = (d >= stopping) ? 1.0 : -1.0;
+  // In the mirrored frame the first arc accelerates: vpeak = sqrt(a d + v0^2 / 2).
+  const double dm = sign * d, vm = sign * v0;
+  const double vpeak = std::sqrt(std::max(a * dm + 0.5 * vm * vm, 0.0));
+  const double t1 = std::max((vpeak - vm) / a, 0.0);
+  const double t2 = vpeak / a;
+  return {t1 + t2, t1, sign};
+}
+
+// The driven joint's acceleration per unit control, and its target angles (one per turn).
+void OneAxisGeometry(const PlanningProblem& p, double* accel, double* q0, double* v0,
+                     std::vector<double>* targets) {
+  const core::MassProperties& m = p.vehicle.mass;
+  const core::State& x = p.initial_state;
+  const double inv_r = p.target.InverseDistance();
+  targets->clear();
+  double base;
+  if (p.vehicle.model == Model::A) {
+    *accel = p.vehicle.torque_limit_1 / (m.I3 + m.I2 + 2.0 * m.I4 * std::cos(x(2)));
+    *q0 = x(0);
+    *v0 = x(1);
+    // Eq. (12) with x3 fixed, pointing at the target: Psi - x1 - x3 = -asin(sin(x3) / R).
+    base = p.target.angle_rad - x(2) + std::asin(std::sin(x(2)) * inv_r);
+  } else {
+    *accel = p.vehicle.torque_limit_2 / m.I2;
+    *q0 = x(2);
+    *v0 = x(3);
+    // Link 2 along the bearing of the target from the elbow.
+    const double bearing = std::atan2(std::sin(p.target.angle_rad) - inv_r * std::sin(x(0)),
+                                      std::cos(p.target.angle_rad) - inv_r * std::cos(x(0)));
+    base = bearing - x(0);
+  }
+  const double nearest = *q0 + core::WrapAngle(base - *q0);
+  for (int k = -1; k <= 1; ++k) targets->push_back(nearest + 2.0 * kPi * k);
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------
+
+std::string_view PlanStatusName(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kOptimal: return "optimal";
+    case PlanStatus::kInvalidProblem: return "invalid_problem";
+    case PlanStatus::kNotConverged: return "not_converged";
+    case PlanStatus::kConditionsViolated: return "conditions_violated";
+    case PlanStatus::kSingularArc: return "singular_arc";
+    case PlanStatus::kTimeLimit: return "time_limit";
+  }
+  return "unknown";
+}
+
+double BoundaryResiduals::MaxAbs() const {
+  return std::max({std::abs(final_rate_1), std::abs(final_rate_2), std::abs(pointing),
+                   std::abs(transversality), std::abs(hamiltonian_final)});
+}
+
+bool PlanningProblem::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& message) {
+    if (error) *error = message;
+    return false;
+  };
+  const Model m = vehicle.model;
+  if (m != Model::A && m != Model::B && m != Model::C && m != Model::D) {
+    return fail("unknown model (enum value " + std::to_string(static_cast<int>(m)) +
+                "; expected A, B, C or D)");
+  }
+  try {
+    vehicle.Validate();
+  } catch (const std::exception& e) {
+    return fail(std::string("vehicle: ") + e.what());
+  }
+  const char* names[] = {"x1 (theta1)", "x2 (theta1 rate)", "x3 (theta2)", "x4 (theta2 rate)"};
+  for (int i = 0; i < 4; ++i) {
+    if (!std::isfinite(initial_state(i))) {
+      return fail(std::string("initial state ") + names[i] + " is not finite: " +
+                  Num(initial_state(i)));
+    }
+  }
+  try {
+    target.Validate();
+  } catch (const std::exception& e) {
+    return fail(std::string("target: ") + e.what());
+  }
+  if (m == Model::A && initial_state(3) != 0.0) {
+    return fail("model A locks the elbow: initial x4 (theta2 rate) must be 0, got " +
+                Num(initial_state(3)));
+  }
+  if (m == Model::B && initial_state(1) != 0.0) {
+    return fail("model B locks the shoulder: initial x2 (theta1 rate) must be 0, got " +
+                Num(initial_state(1)));
+  }
+  return true;
+}
+
+bool PlannerOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& message) {
+    if (error) *error = message;
+    return false;
+  };
+  auto in = [](double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; };
+  if (!in(integration_tolerance, 1e-14, 1e-6)) {
+    return fail("integration_tolerance must be in [1e-14, 1e-6], got " + Num(integration_tolerance));
+  }
+  if (!in(search_integration_tolerance, 1e-13, 1e-5)) {
+    return fail("search_integration_tolerance must be in [1e-13, 1e-5], got " +
+                Num(search_integration_tolerance));
+  }
+  if (max_switches < 1 || max_switches > 1000) {
+    return fail("max_switches must be in [1, 1000], got " + std::to_string(max_switches));
+  }
+  if (!in(boundary_tolerance, 1e-14, 1e-2)) {
+    return fail("boundary_tolerance must be in [1e-14, 1e-2], got " + Num(boundary_tolerance));
+  }
+  if (!(boundary_tolerance >= 10.0 * integration_tolerance)) {
+    return fail("boundary_tolerance (" + Num(boundary_tolerance) +
+                ") must be at least 10 times integration_tolerance (" +
+                Num(integration_tolerance) + ")");
+  }
+  if (!in(hamiltonian_tolerance, 1e-14, 1e-2)) {
+    return fail("hamiltonian_tolerance must be in [1e-14, 1e-2], got " + Num(hamiltonian_tolerance));
+  }
+  if (!in(switching_sign_tolerance, 0.0, 1e-2)) {
+    return fail("switching_sign_tolerance must be in [0, 1e-2], got " +
+                Num(switching_sign_tolerance));
+  }
+  if (!in(singular_arc_tolerance, 0.0, 1e-1)) {
+    return fail("singular_arc_tolerance must be in [0, 0.1], got " + Num(singular_arc_tolerance));
+  }
+  if (!in(singular_arc_min_duration, 0.0, 1.0)) {
+    return fail("singular_arc_min_duration must be in [0, 1], got " +
+                Num(singular_arc_min_duration));
+  }
+  if (max_mbc_iterations < 1 || max_mbc_iterations > 100000) {
+    return fail("max_mbc_iterations must be in [1, 100000], got " +
+                std::to_string(max_mbc_iterations));
+  }
+  if (max_newton_iterations < 1 || max_newton_iterations > 10000) {
+    return fail("max_newton_iterations must be in [1, 10000], got " +
+                std::to_string(max_newton_iterations));
+  }
+  if (std::isnan(max_solve_time_ms)) return fail("max_solve_time_ms is NaN");
+  if (!in(warm_start_max_angle_rad, 0.0, 2.0 * kPi)) {
+    return fail("warm_start_max_angle_rad must be in [0, 2 pi], got " +
+                Num(warm_start_max_angle_rad));
+  }
+  if (trajectory_samples < 0 || trajectory_samples > 1000000) {
+    return fail("trajectory_samples must be in [0, 1e6], got " + std::to_string(trajectory_samples));
+  }
+  return true;
+}
+
+AnalyticSlew SolveOneAxisAnalytic(const PlanningProblem& problem) {
+  std::string error;
+  if (!problem.IsValid(&error)) throw std::invalid_argument(error);
+  if (problem.vehicle.model != Model::A && problem.vehicle.model != Model::B) {
+    throw std::invalid_argument("SolveOneAxisAnalytic: model " +
+                                std::string(core::ModelName(problem.vehicle.model)) +
+                                " has no closed form (only A and B)");
+  }
+  double accel, q0, v0;
+  std::vector<double> targets;
+  OneAxisGeometry(problem, &accel, &q0, &v0, &targets);
+  AnalyticSlew best;
+  best.final_time = std::numeric_limits<double>::infinity();
+  for (double qf : targets) {
+    const DoubleIntegratorSlew s = MinimumTimeSlew(qf - q0, v0, accel);
+    if (s.final_time < best.final_time) {
+      best.final_time = s.final_time;
+      best.switch_time = s.switch_time;
+      best.initial_sign = s.initial_sign;
+      best.final_angle_rad = qf;
+    }
+  }
+  return best;
+}
+
+// ------------------------------------------------------------------------------------------
+namespace {
+
+// One candidate extremal after verification, in the canonical frame.
+struct Verified {
+  PlanStatus status = PlanStatus::kNotConverged;
+  std::string message;
+  Extremal extremal;
+  BoundaryResiduals residuals;
+  double hamiltonian_max_abs = 0.0;
+  double sign_violation = 0.0;
+  bool points_at_target = false;
+  double pointing_error = 0.0;
+};
+
+bool Drives(Model model, int control) {
+  if (model == Model::A) return control == 0;
+  if (model == Model::B) return control == 1;
+  return true;
+}
+
+// Checks every necessary condition on the extremal's own dense trajectory (the schedule
+// that will be published): residuals of (11), (12), (22), (23); |H| along the trajectory;
+// the controls against the signs of the switching functions (18); singular arcs (21);
+// pointing at (not away from) the target.
+Verified Verify(const ShootingProblem& P, const Extremal& e, const PlannerOptions& o) {
+  Verified v;
+  v.extremal = e;
+  const core::Vehicle& vehicle = P.vehicle;
+  const ScheduledTrajectory& traj = e.trajectory;
+  if (!traj.ok || traj.pieces.empty()) {
+    v.status = PlanStatus::kNotConverged;
+    v.message = "no trajectory to verify";
+    return v;
+  }
+  const core::State& xf = traj.final_state;
+  const Costate& lf = traj.final_costate;
+  v.residuals.final_rate_1 = xf(1);
+  v.residuals.final_rate_2 = xf(3);
+  v.residuals.pointing = core::PointingResidual(P.target, xf);
+  v.residuals.transversality = (vehicle.model == Model::C || vehicle.model == Model::D)
+                                   ? core::TransversalityResidual(P.target, xf, lf)
+                                   : 0.0;
+  v.residuals.hamiltonian_final = Hamiltonian(vehicle, xf, lf, traj.final_control);
+  v.points_at_target = core::PointsAtTarget(P.target, xf);
+  v.pointing_error = core::PointingError(P.target, xf);
+
+  // Sample every piece: H, switching functions and their rates.
+  constexpr int kPerPiece = 6;
+  struct Sample {
+    double t;
+    core::Control u;
+    Eigen::Vector2d S;
+  };
+  std::vector<Sample> samples;
+  samples.reserve(traj.pieces.size() * (kPerPiece + 1));
+  Eigen::Vector2d scale = Eigen::Vector2d::Zero();
+  for (const DensePiece& piece : traj.pieces) {
+    std::vector<DensePiece> one{piece};
+    for (int k = 0; k <= kPerPiece; ++k) {
+      const double t = piece.t0 + (piece.t1 - piece.t0) * k / kPerPiece;
+      const Eigen::Matrix<double, 8, 1> z = EvaluatePieces(one, t);
+      const core::State x = z.head<4>();
+      const Costate l = z.tail<4>();
+      v.hamiltonian_max_abs =
+          std::max(v.hamiltonian_max_abs, std::abs(Hamiltonian(vehicle, x, l, piece.control)));
+      Sample s{t, piece.control, SwitchingFunctions(vehicle, x, l)};
+      scale = scale.cwiseMax(s.S.cwiseAbs());
+      samples.push_back(s);
+    }
+  }
+  // Sign agreement (18) and singular arcs (21): the time during which |H_ui| stays below
+  // the sign tolerance, in contiguous stretches.
+  double longest_near_zero[2] = {0.0, 0.0};
+  for (int i = 0; i < 2; ++i) {
+    if (!Drives(vehicle.model, i) || !(scale(i) > 0.0)) continue;
+    double run_start = -1.0;
+    for (const Sample& s : samples) {
+      const double rel = s.S(i) / scale(i);
+      v.sign_violation = std::max(v.sign_violation, s.u(i) * rel);
+      if (std::abs(rel) < o.switching_sign_tolerance) {
+        if (run_start < 0.0) run_start = s.t;
+        longest_near_zero[i] = std::max(longest_near_zero[i], s.t - run_start);
+      } else {
+        run_start = -1.0;
+      }
+    }
+  }
+  const double tf = e.final_time;
+  std::ostringstream msg;
+  msg.precision(3);
+  const double worst = v.residuals.MaxAbs();
+  if (!(worst <= o.boundary_tolerance)) {
+    v.status = PlanStatus::kNotConverged;
+    msg << "boundary residual " << worst << " exceeds boundary_tolerance "
+        << o.boundary_tolerance;
+  } else if (!(v.hamiltonian_max_abs <= o.hamiltonian_tolerance)) {
+    v.status = PlanStatus::kConditionsViolated;
+    msg << "max |H| along the trajectory " << v.hamiltonian_max_abs
+        << " exceeds hamiltonian_tolerance " << o.hamiltonian_tolerance << " (Eq. (23))";
+  } else if (!(v.sign_violation <= o.switching_sign_tolerance)) {
+    v.status = PlanStatus::kConditionsViolated;
+    msg << "a control disagrees with the sign of its switching function (Eq. (18)) by "
+        << v.sign_violation << " of its scale";
+  } else if (std::max(longest_near_zero[0], longest_near_zero[1]) >
+             o.singular_arc_min_duration * tf) {
+    v.status = PlanStatus::kSingularArc;
+    const int i = longest_near_zero[0] >= longest_near_zero[1] ? 0 : 1;
+    msg << "switching function H_u" << (i + 1) << " stays within "
+        << o.switching_sign_tolerance << " of 0 for " << longest_near_zero[i] / tf
+        << " t_f: a singular arc (Eq. (21)), bang-bang is not optimal there";
+  } else if (!v.points_at_target) {
+    v.status = PlanStatus::kConditionsViolated;
+    msg << "link 2 points away from the target (Eq. (12) holds with the wrong sign)";
+  } else {
+    v.status = PlanStatus::kOptimal;
+    msg << "every necessary condition holds (residual " << worst << ", max |H| "
+        << v.hamiltonian_max_abs << ")";
+  }
+  v.message = msg.str();
+  return v;
+}
+
+// The closed-form extremal of models A and B in the canonical frame (Eqs. (27)-(32)).
+bool ClosedFormExtremal(const ShootingProblem& P, const PlannerOptions& o, Extremal* e,
+                        AnalyticSlew* slew_out) {
+  PlanningProblem p;
+  p.vehicle = P.vehicle;
+  p.initial_state = P.initial_state;
+  p.target = P.target;
+  const AnalyticSlew slew = SolveOneAxisAnalytic(p);
+  *slew_out = slew;
+  double accel, q0, v0;
+  std::vector<double> targets;
+  OneAxisGeometry(p, &accel, &q0, &v0, &targets);
+  const double v_switch = v0 + accel * slew.initial_sign * slew.switch_time;
+  if (!(std::abs(v_switch) > 0.0) || !(slew.final_time > 0.0)) return false;
+  const double nu = -1.0 / v_switch;
+  const int q = (P.vehicle.model == Model::A) ? 0 : 2;
+  const int c = (P.vehicle.model == Model::A) ? 0 : 1;
+  e->initial_costate = Costate::Zero();
+  e->initial_costate(q) = nu;
+  e->initial_costate(q + 1) = nu * slew.switch_time;
+  e->final_time = slew.final_time;
+  e->structure.initial_control = core::Control::Zero();
+  e->structure.initial_control(c) = slew.initial_sign;
+  e->structure.switch_controls.clear();
+  e->switch_times.clear();
+  if (slew.switch_time > 0.0) {
+    e->structure.switch_controls.push_back(c);
+    e->switch_times.push_back(slew.switch_time);
+  }
+  e->origin = "closed form (Eqs. (27)-(32))";
+  e->tolerance = o.integration_tolerance;
+  std::vector<ScheduledSwitch> schedule;
+  for (std::size_t k = 0; k < e->switch_times.size(); ++k) {
+    schedule.push_back({e->switch_times[k], e->structure.switch_controls[k]});
+  }
+  e->trajectory = IntegrateScheduled(P.vehicle, P.initial_state, e->initial_costate,
+                                     e->structure.initial_control, schedule, e->final_time,
+                                     o.integration_tolerance, 20000, true);
+  return e->trajectory.ok;
+}
+
+// A solved problem kept for warm starts (canonical frame).
+struct CacheEntry {
+  core::Vehicle vehicle;
+  core::State initial_state;
+  double inverse_distance;
+  double turn;
+  Extremal extremal;
+  std::uint64_t last_used;
+};
+
+bool SameVehicle(const core::Vehicle& a, const core::Vehicle& b) {
+  return a.model == b.model && a.mass.I1 == b.mass.I1 && a.mass.I2 == b.mass.I2 &&
+         a.mass.I3 == b.mass.I3 && a.mass.I4 == b.mass.I4 &&
+         a.torque_limit_1 == b.torque_limit_1 && a.torque_limit_2 == b.torque_limit_2;
+}
+
+}  // namespace
+
+namespace detail {
+
+// Solved problems for warm starts, guarded by a mutex (Solve runs unlocked).
+class WarmStartCache {
+ public:
+  explicit WarmStartCache(std::size_t capacity) : capacity_(capacity) {}
+
+  // The nearest entry of the same vehicle within max_distance (turn difference + 1/R
+  // difference + initial-state difference, canonical frame).
+  bool FindNeighbour(const Frame& f, double max_distance, CacheEntry* found) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    double best = std::numeric_limits<double>::infinity();
+    auto best_it = entries_.end();
+    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+      if (!SameVehicle(it->vehicle, f.canonical.vehicle)) continue;
+      const double d = std::abs(it->turn - f.turn) +
+                       std::abs(it->inverse_distance - f.canonical.target.InverseDistance()) +
+                       (it->initial_state - f.canonical.initial_state).norm();
+      if (d < best) {
+        best = d;
+        best_it = it;
+      }
+    }
+    if (best_it == entries_.end() || !(best <= max_distance)) return false;
+    best_it->last_used = ++clock_;
+    *found = *best_it;
+    return true;
+  }
+
+  void Insert(CacheEntry entry) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    entry.last_used = ++clock_;
+    entry.extremal.trajectory.pieces.clear();  // keep entries small
+    // Replace an entry for the same problem.
+    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+      if (SameVehicle(it->vehicle, entry.vehicle) && it->turn == entry.turn &&
+          it->inverse_distance == entry.inverse_distance &&
+          it->initial_state == entry.initial_state) {
+        *it = std::move(entry);
+        return;
+      }
+    }
+    entries_.push_back(std::move(entry));
+    while (entries_.size() > capacity_) {
+      auto oldest = std::min_element(entries_.begin(), entries_.end(),
+                                     [](const CacheEntry& a, const CacheEntry& b) {
+                                       return a.last_used < b.last_used;
+                                     });
+      entries_.erase(oldest);
+    }
+  }
+
+  std::size_t Size() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return entries_.size();
+  }
+  void Clear() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    entries_.clear();
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::list<CacheEntry> entries_;
+  std::uint64_t clock_ = 0;
+  std::size_t capacity_;
+};
+
+}  // namespace detail
+}  // namespace retarget::planner
+
+namespace retarget::planner {
+namespace {
+
+bool IsChattering(const std::string& why) { return why.find("chattering") != std::string::npos; }
+
+// Cold search of models C and D (and the numerical check of A and B): the linear guess for
+// each turn direction, every strategy from it, continuation when they fail; every
+// converged extremal is polished and verified; all are returned.
+std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o,
+                                 const SearchSettings& settings, WorkCounters* counters,
+                                 const Deadline& deadline, std::string* failures) {
+  std::vector<Verified> found;
+  const ShootingProblem& P = frame.canonical;
+  const bool at_rest = AtRest(P.initial_state);
+  std::vector<double> turns{frame.turn};
+  if (o.search_all_candidates && (frame.turn > 150.0 * kPi / 180.0 || !at_rest)) {
+    turns.push_back(frame.turn - 2.0 * kPi);
+  }
+  auto note = [&](const std::string& what) {
+    if (!failures->empty()) *failures += "; ";
+    *failures += what;
+  };
+  auto accept = [&](Extremal e) {
+    std::string why;
+    if (!detail::Polish(P, settings, counters, deadline, &e, &why)) {
+      note("polish: " + why);
+      return false;
+    }
+    found.push_back(Verify(P, e, o));
+    return true;
+  };
+  // Solves problem_at(0) directly (rest, small turn) for continuation starts.
+  auto direct = [&](const ShootingProblem& problem, double turn, Extremal* e, std::string* why) {
+    Costate l0;
+    double tf;
+    detail::LinearGuess(problem, turn, &l0, &tf);
+    return detail::SolveFromGuess(problem, l0, tf, settings, counters, deadline, e, why);
+  };
+
+  for (double turn : turns) {
+    if (deadline.Expired()) break;
+    Extremal e;
+    std::string why;
+    if (direct(P, turn, &e, &why)) {
+      accept(e);
+      continue;
+    }
+    note("turn " + Num(turn * 180.0 / kPi, 4) + " deg from the linear guess: " + why);
+    if (IsChattering(why) || deadline.Expired()) continue;
+
+    // Continuation from rest and a small turn.
+    ShootingProblem rest = P;
+    rest.initial_state(1) = 0.0;
+    rest.initial_state(3) = 0.0;
+    const double small = std::copysign(std::min(std::abs(turn), 20.0 * kPi / 180.0), turn);
+    auto rest_at = [&](double s) {
+      ShootingProblem q = rest;
+      q.target.angle_rad = P.target.angle_rad + (small - turn) * (1.0 - s);
+      return q;
+    };
+    auto turn_at = [&](double s) { return small + s * (turn - small); };
+    Extremal start;
+    std::string start_why;
+    if (!direct(rest_at(0.0), small, &start, &start_why)) {
+      note("continuation start: " + start_why);
+      continue;
+    }
+    start.origin = "small-turn start";
+    Extremal rest_solution;
+    if (std::abs(small - turn) > 0.0) {
+      if (!detail::Continue(rest_at, turn_at, start, settings, counters, deadline, &rest_solution,
+                            &why)) {
+        note("continuation in Psi: " + why);
+        continue;
+      }
+    } else {
+      rest_solution = start;
+    }
+    if (at_rest) {
+      accept(rest_solution);
+      continue;
+    }
+    // Homotopy in the initial rates, from rest to the given state.
+    auto moving_at = [&](double s) {
+      ShootingProblem q = P;
+      q.initial_state(1) = s * P.initial_state(1);
+      q.initial_state(3) = s * P.initial_state(3);
+      return q;
+    };
+    auto constant_turn = [&](double) { return turn; };
+    if (detail::Continue(moving_at, constant_turn, rest_solution, settings, counters, deadline, &e,
+                         &why)) {
+      accept(e);
+    } else {
+      note("continuation in the initial rates: " + why);
+    }
+  }
+  return found;
+}
+
+// Fills the summary (original frame) from a verified extremal.
+void FillSummary(const Frame& frame, const Verified& v, const PlannerOptions& o,
+                 PlanSummary* s) {
+  const Extremal& e = v.extremal;
+  const ShootingProblem& P = frame.canonical;
+  const core::Vehicle& vehicle = P.vehicle;
+  const double sign = frame.sign;
+  s->status = v.status;
+  s->message = v.message;
+  s->final_time = e.final_time;
+  s->initial_costate = sign * e.initial_costate;
+  s->final_costate = sign * e.trajectory.final_costate;
+  s->predicted_final_state = frame.StateOut(e.trajectory.final_state);
+  s->residuals = v.residuals;
+  s->residuals.final_rate_1 *= sign;
+  s->residuals.final_rate_2 *= sign;
+  s->residuals.pointing *= sign;
+  s->residuals.transversality *= sign;
+  s->boundary_residual = v.residuals.MaxAbs();
+  s->hamiltonian_max_abs = v.hamiltonian_max_abs;
+  s->switching_sign_violation = v.sign_violation;
+  s->points_at_target = v.points_at_target;
+  s->final_pointing_error_rad = sign * v.pointing_error;
+  s->u1_initial = sign * e.structure.initial_control(0);
+  s->u2_initial = sign * e.structure.initial_control(1);
+  s->u1_switch_times.clear();
+  s->u2_switch_times.clear();
+  for (std::size_t k = 0; k < e.switch_times.size(); ++k) {
+    (e.structure.switch_controls[k] == 0 ? s->u1_switch_times : s->u2_switch_times)
+        .push_back(e.switch_times[k]);
+  }
+  // Segments: constant controls between consecutive distinct switching times.
+  s->segments.clear();
+  core::Control u = e.structure.initial_control;
+  double start = 0.0;
+  std::size_t k = 0;
+  while (k <= e.switch_times.size()) {
+    const double end = k < e.switch_times.size() ? e.switch_times[k] : e.final_time;
+    if (end > start) {
+      core::TorqueSegment seg;
+      seg.start_time = start;
+      seg.end_time = end;
+      seg.u1 = sign * u(0);
+      seg.u2 = sign * u(1);
+      s->segments.push_back(seg);
+      start = end;
+    }
+    if (k == e.switch_times.size()) break;
+    // Apply every switch at this time (simultaneous switches give one boundary).
+    const double t = e.switch_times[k];
+    while (k < e.switch_times.size() && e.switch_times[k] == t) {
+      u(e.structure.switch_controls[k]) = -u(e.structure.switch_controls[k]);
+      ++k;
+    }
+  }
+  // Sampled trajectory: uniform samples plus every switching time.
+  s->trajectory.clear();
+  if (o.trajectory_samples > 0 && !e.trajectory.pieces.empty()) {
+    std::vector<double> times;
+    const int n = o.trajectory_samples;
+    for (int i = 0; i < n; ++i) times.push_back(n == 1 ? 0.0 : e.final_time * i / (n - 1));
+    times.insert(times.end(), e.switch_times.begin(), e.switch_times.end());
+    std::sort(times.begin(), times.end());
+    for (double t : times) {
+      core::Control uc;
+      const Eigen::Matrix<double, 8, 1> z = EvaluatePieces(e.trajectory.pieces, t, &uc);
+      const core::State x = z.head<4>();
+      const Costate l = z.tail<4>();
+      TrajectorySample sample;
+      sample.time = t;
+      sample.state = frame.StateOut(x);
+      sample.costate = sign * l;
+      sample.control = sign * uc;
+      sample.switching = sign * SwitchingFunctions(vehicle, x, l);
+      sample.switching_rate = sign * SwitchingFunctionDerivatives(vehicle, x, l, uc);
+      sample.hamiltonian = Hamiltonian(vehicle, x, l, uc);
+      s->trajectory.push_back(sample);
+    }
+  }
+  // Holding torque of a locked joint along the trajectory (Eqs. (29), (32)).
+  s->max_holding_torque_ratio = 0.0;
+  if (vehicle.model == Model::A || vehicle.model == Model::B) {
+    const double limit =
+        vehicle.model == Model::A ? vehicle.torque_limit_2 : vehicle.torque_limit_1;
+    for (const DensePiece& piece : e.trajectory.pieces) {
+      std::vector<DensePiece> one{piece};
+      for (int i = 0; i <= 4; ++i) {
+        const double t = piece.t0 + (piece.t1 - piece.t0) * i / 4;
+        const core::State x = EvaluatePieces(one, t).head<4>();
+        s->max_holding_torque_ratio = std::max(
+            s->max_holding_torque_ratio, std::abs(core::HoldingTorque(vehicle, x, piece.control)) / limit);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& options,
+                      detail::WarmStartCache* cache) {
+  const Deadline deadline(options.max_solve_time_ms);
+  PlanSummary summary;
+  summary.model = problem.vehicle.model;
+  summary.target_angle_rad = std::isfinite(problem.target.angle_rad)
+                                 ? core::WrapAngle(problem.target.angle_rad)
+                                 : problem.target.angle_rad;
+  summary.target_distance = problem.target.distance;
+  summary.initial_state = problem.initial_state;
+  summary.analytic_check_difference = std::numeric_limits<double>::quiet_NaN();
+  auto finish = [&]() {
+    summary.solve_time_ms = deadline.ElapsedMs();
+    return summary;
+  };
+  std::string error;
+  if (!options.IsValid(&error)) {
+    summary.status = PlanStatus::kInvalidProblem;
+    summary.message = "invalid options: " + error;
+    return finish();
+  }
+  if (!problem.IsValid(&error)) {
+    summary.status = PlanStatus::kInvalidProblem;
+    summary.message = "invalid problem: " + error;
+    return finish();
+  }
+  const Frame frame = MakeFrame(problem);
+  const ShootingProblem& P = frame.canonical;
+  const SearchSettings settings = SettingsFrom(options);
+  WorkCounters counters;
+  std::vector<Verified> candidates;
+  std::string failures;
+
+  if (P.vehicle.model == Model::A || P.vehicle.model == Model::B) {
+    Extremal closed;
+    AnalyticSlew slew;
+    if (ClosedFormExtremal(P, options, &closed, &slew)) {
+      candidates.push_back(Verify(P, closed, options));
+    } else {
+      failures = "closed form: integration of the closed-form plan failed";
+    }
+    if (options.check_analytic_numerically) {
+      std::string why;
+      const std::vector<Verified> numeric =
+          ColdSearch(frame, options, settings, &counters, deadline, &why);
+      double best = std::numeric_limits<double>::infinity();
+      for (const Verified& n : numeric) {
+        if (n.status == PlanStatus::kOptimal) best = std::min(best, n.extremal.final_time);
+      }
+      summary.analytic_check_difference = std::abs(best - slew.final_time) / slew.final_time;
+      if (!candidates.empty() && candidates[0].status == PlanStatus::kOptimal &&
+          !(summary.analytic_check_difference <= 1e-6)) {
+        candidates[0].status = PlanStatus::kConditionsViolated;
+        candidates[0].message =
+            "the numerical solution disagrees with the closed form: relative t_f difference " +
+            Num(summary.analytic_check_difference, 3) + (why.empty() ? "" : " (" + why + ")");
+      }
+    }
+  } else {
+    if (cache && options.use_warm_start) {
+      CacheEntry neighbour;
+      if (cache->FindNeighbour(frame, options.warm_start_max_angle_rad, &neighbour)) {
+        const Eigen::VectorXd scaled =
+            detail::ScaleExtremal(P.vehicle.model, neighbour.extremal, neighbour.turn);
+        Extremal guess = detail::UnscaleExtremal(P.vehicle.model, scaled,
+                                                 neighbour.extremal.structure, frame.turn);
+        guess.jacobian = neighbour.extremal.jacobian;
+        Extremal warm;
+        std::string why;
+        if (detail::SolveWarm(P, guess, settings, &counters, deadline, &warm, &why)) {
+          Verified v = Verify(P, warm, options);
+          if (v.status == PlanStatus::kOptimal) {
+            candidates.push_back(std::move(v));
+            summary.warm_started = true;
+          }
+        }
+      }
+    }
+    if (candidates.empty()) {
+      candidates = ColdSearch(frame, options, settings, &counters, deadline, &failures);
+    }
+  }
+
+  summary.iterations = counters.iterations;
+  summary.integrations = counters.integrations;
+  // The fastest verified candidate; otherwise the one closest to meeting the conditions.
+  const Verified* best = nullptr;
+  int optimal_count = 0;
+  for (const Verified& v : candidates) {
+    if (v.status == PlanStatus::kOptimal) {
+      ++optimal_count;
+      if (!best || best->status != PlanStatus::kOptimal ||
+          v.extremal.final_time < best->extremal.final_time) {
+        best = &v;
+      }
+    } else if (!best || (best->status != PlanStatus::kOptimal &&
+                         v.residuals.MaxAbs() < best->residuals.MaxAbs())) {
+      best = &v;
+    }
+  }
+  summary.candidates_compared = optimal_count;
+  if (!best) {
+    summary.status = deadline.Expired() ? PlanStatus::kTimeLimit
+                     : IsChattering(failures) ? PlanStatus::kSingularArc
+                                              : PlanStatus::kNotConverged;
+    summary.message = (deadline.Expired() ? "time budget of " + Num(options.max_solve_time_ms, 6) +
+                                                " ms exhausted; "
+                                          : std::string()) +
+                      "no extremal found: " + failures;
+    return finish();
+  }
+  FillSummary(frame, *best, options, &summary);
+  if (best->status == PlanStatus::kOptimal && cache && P.vehicle.model != Model::A &&
+      P.vehicle.model != Model::B) {
+    CacheEntry entry;
+    entry.vehicle = P.vehicle;
+    entry.initial_state = P.initial_state;
+    entry.inverse_distance = P.target.InverseDistance();
+    entry.turn = frame.turn;
+    entry.extremal = best->extremal;
+    cache->Insert(std::move(entry));
+  }
+  return finish();
+}
+
+// ------------------------------------------------------------------------------------------
+
+Planner::Planner(PlannerOptions options) : options_(std::move(options)) {
+  std::string error;
+  if (!options_.IsValid(&error)) throw std::invalid_argument("PlannerOptions: " + error);
+  cache_ = std::make_unique<detail::WarmStartCache>(options_.cache_capacity);
+}
+
+Planner::~Planner() = default;
+
+PlanSummary Planner::Solve(const PlanningProblem& problem) {
+  return SolveWith(problem, options_, cache_.get());
+}
+
+PlanSummary Planner::SolveCold(const PlanningProblem& problem) const {
+  return SolveWith(problem, options_, nullptr);
+}
+
+std::size_t Planner::CacheSize() const { return cache_->Size(); }
+
+void Planner::ClearCache() { cache_->Clear(); }
+
+PlanSummary Solve(const PlanningProblem& problem, const PlannerOptions& options) {
+  return SolveWith(problem, options, nullptr);
+}
+
+// ------------------------------------------------------------------------------------------
+
+std::string PlanSummary::BriefReport() const {
+  std::ostringstream out;
+  out << "model " << core::ModelName(model) << ", Psi " << std::setprecision(6)
+      << target_angle_rad * 180.0 / kPi << " deg, R " << target_distance << ": "
+      << PlanStatusName(status);
+  if (final_time > 0.0) {
+    out << ", t_f " << std::setprecision(10) << final_time << ", switches u1 "
+        << u1_switch_times.size() << " u2 " << u2_switch_times.size() << std::setprecision(2)
+        << std::scientific << ", residual " << boundary_residual << ", max|H| "
+        << hamiltonian_max_abs << std::defaultfloat;
+  }
+  out << std::fixed << std::setprecision(3) << ", " << solve_time_ms << " ms, " << integrations
+      << " integrations" << (warm_started ? " (warm)" : "");
+  return out.str();
+}
+
+std::string PlanSummary::FullReport() const {
+  std::ostringstream out;
+  out << BriefReport() << "\n";
+  out << "  " << message << "\n";
+  if (final_time > 0.0) {
+    auto list = [&](const std::vector<double>& v) {
+      std::ostringstream l;
+      l << std::setprecision(10);
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        l << (i ? ", " : "") << v[i] << " (" << std::setprecision(4) << 100.0 * v[i] / final_time
+          << " %)" << std::setprecision(10);
+      }
+      return l.str();
+    };
+    out << std::setprecision(10);
+    out << "  u1: starts " << (u1_initial > 0 ? "+1" : u1_initial < 0 ? "-1" : "0 (locked)")
+        << ", switches at [" << list(u1_switch_times) << "]\n";
+    out << "  u2: starts " << (u2_initial > 0 ? "+1" : u2_initial < 0 ? "-1" : "0 (locked)")
+        << ", switches at [" << list(u2_switch_times) << "]\n";
+    out << "  lambda(0) = [" << initial_costate.transpose() << "]\n";
+    out << "  x(t_f)    = [" << predicted_final_state.transpose() << "]\n";
+    out << std::scientific << std::setprecision(2);
+    out << "  residuals: x2(t_f) " << residuals.final_rate_1 << ", x4(t_f) " << residuals.final_rate_2
+        << ", (12) " << residuals.pointing << ", (22) " << residuals.transversality << ", H(t_f) "
+        << residuals.hamiltonian_final << "\n";
+    out << "  max |H| " << hamiltonian_max_abs << ", sign violation " << switching_sign_violation
+        << ", pointing error " << final_pointing_error_rad << " rad, "
+        << (points_at_target ? "points at the target" : "POINTS AWAY") << "\n";
+    if (model == Model::A || model == Model::B) {
+      out << std::defaultfloat << std::setprecision(4) << "  max holding torque / limit "
+          << max_holding_torque_ratio << ", numerical check |dt_f|/t_f "
+          << std::scientific << std::setprecision(2) << analytic_check_difference << "\n";
+    }
+    out << std::defaultfloat << "  " << iterations << " iterations, " << candidates_compared
+        << " verified candidate(s) compared\n";
+  }
+  return out.str();
+}
+
+}  // namespace retarget::planner
