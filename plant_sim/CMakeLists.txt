@@ -61,3 +61,13 @@ if(NOT RETARGET_UNIT_ONLY AND BUILD_TESTING)
     PROCESSES plant_sim
     TIMEOUT 120)
 endif()
+
+if(RETARGET_BENCHMARKS)
+  # Benchmark (not a test): simulated time per wall second, 1 and 100 vehicles, 100 Hz telemetry.
+  add_executable(retarget_bench_plant_sim bench/plant_sim_bench.cpp)
+  target_link_libraries(retarget_bench_plant_sim PRIVATE retarget_sim benchmark::benchmark)
+  if(NOT RETARGET_UNIT_ONLY)
+    target_link_libraries(retarget_bench_plant_sim PRIVATE retarget_plant_sim_node retarget_test_support)
+    target_compile_definitions(retarget_bench_plant_sim PRIVATE RETARGET_BENCH_WITH_DDS)
+  endif()
+endif()
