@@ -1,0 +1,296 @@
+// retarget_bench_planner: convergence and speed of the minimum-time pointing planner
+// (planner.hpp), issue 3's benchmark. Not a test: it prints what it measures.
+//
+// Per model, two target sets:
+//   sweep  - Psi = 1, 2, ..., 180 deg at R = 100 (the paper's Fig. 3 grid);
+//   random - N targets (default 1000, fixed seed): Psi uniform in [-180, 180] deg, R
+//            log-uniform in [1.5, 1000] or, one time in five, infinite (a pure direction);
+// each solved two ways:
+//   cold - a fresh solve with no cache (planner::Solve);
+//   warm - the planner's cache holds the solution of a neighbouring target: for the sweep one
+//          Planner solves the angles in order (its predecessor 1 deg away is cached); for the
+//          random set the cache is cleared, the same target 1 deg away is solved untimed, then
+//          the target is solved and timed.
+// Figures: convergence rate (PlanSummary::IsOptimal), median / 99th percentile / max solve
+// time (PlanSummary::solve_time_ms), integrations per solve, and the ratio of solve time to
+// one integration of the state-costate system (IntegrateExtremal from the solution's
+// initial costate over [0, t_f], timed here, best of 3). Every failure is listed.
+//
+//   retarget_bench_planner [--quick] [--models A,B,C,D] [--random N] [--seed S] [--csv FILE]
+#include "retarget/planner/extremal.hpp"
+#include "retarget/planner/planner.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+using retarget::core::Model;
+namespace planner = retarget::planner;
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Target {
+  double psi_deg = 0.0;
+  double distance = 100.0;
+};
+
+struct Record {
+  std::string set;  // "sweep" or "random"
+  std::string mode; // "cold" or "warm"
+  Target target;
+  bool optimal = false;
+  std::string status;
+  std::string message;
+  double solve_ms = 0.0;
+  int integrations = 0;
+  bool warm_started = false;
+  double final_time = 0.0;
+  double integration_us = std::nan("");  // one state-costate integration at the solution
+};
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const double pos = p * (v.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(pos));
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
+}
+
+planner::PlanningProblem MakeProblem(Model model, const Target& t) {
+  planner::PlanningProblem p;
+  p.vehicle.model = model;
+  p.target.angle_rad = t.psi_deg * kPi / 180.0;
+  p.target.distance = t.distance;
+  return p;
+}
+
+// Wall time of one integration of the state-costate system along the solution, microseconds
+// (best of three, so that a preempted run does not count).
+double TimeOneIntegration(const planner::PlanningProblem& p, const planner::PlanSummary& s) {
+  double best = kInf;
+  for (int i = 0; i < 3; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    const planner::ExtremalTrajectory traj =
+        planner::IntegrateExtremal(p.vehicle, p.initial_state, s.initial_costate, s.final_time);
+    const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
+    if (!traj.ok) return std::nan("");
+    best = std::min(best, us);
+  }
+  return best;
+}
+
+Record MakeRecord(const std::string& set, const std::string& mode, const Target& t,
+                  const planner::PlanningProblem& p, const planner::PlanSummary& s) {
+  Record r;
+  r.set = set;
+  r.mode = mode;
+  r.target = t;
+  r.optimal = s.IsOptimal();
+  r.status = std::string(planner::PlanStatusName(s.status));
+  r.message = s.message;
+  r.solve_ms = s.solve_time_ms;
+  r.integrations = s.integrations;
+  r.warm_started = s.warm_started;
+  r.final_time = s.final_time;
+  if (r.optimal) r.integration_us = TimeOneIntegration(p, s);
+  return r;
+}
+
+struct Row {
+  std::string label;
+  int n = 0, optimal = 0, warm_hits = 0;
+  double median_ms = 0, p99_ms = 0, max_ms = 0, integrations = 0, integration_us = 0, ratio = 0;
+};
+
+Row Summarise(const std::string& label, const std::vector<Record>& records) {
+  Row row;
+  row.label = label;
+  std::vector<double> ms, integration_us, ratio;
+  double integrations = 0;
+  for (const Record& r : records) {
+    ++row.n;
+    row.optimal += r.optimal ? 1 : 0;
+    row.warm_hits += r.warm_started ? 1 : 0;
+    ms.push_back(r.solve_ms);
+    integrations += r.integrations;
+    if (std::isfinite(r.integration_us) && r.integration_us > 0) {
+      integration_us.push_back(r.integration_us);
+      ratio.push_back(1000.0 * r.solve_ms / r.integration_us);
+    }
+  }
+  row.median_ms = Percentile(ms, 0.5);
+  row.p99_ms = Percentile(ms, 0.99);
+  row.max_ms = ms.empty() ? std::nan("") : *std::max_element(ms.begin(), ms.end());
+  row.integrations = row.n ? integrations / row.n : 0.0;
+  row.integration_us = Percentile(integration_us, 0.5);
+  row.ratio = Percentile(ratio, 0.5);
+  return row;
+}
+
+void PrintRow(const Row& r) {
+  std::printf("  %-14s %6d %8.2f%% %9.3f %9.3f %9.3f %10.1f %10.1f %9.0f %7d\n", r.label.c_str(), r.n,
+              r.n ? 100.0 * r.optimal / r.n : 0.0, r.median_ms, r.p99_ms, r.max_ms, r.integrations,
+              r.integration_us, r.ratio, r.warm_hits);
+}
+
+std::string DistanceText(double d) {
+  if (std::isinf(d)) return "inf";
+  std::ostringstream out;
+  out.precision(6);
+  out << d;
+  return out.str();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Convergence and speed of the minimum-time pointing planner (issue 3 benchmark)"};
+  bool quick = false;
+  std::string models_text = "A,B,C,D";
+  int random_count = 1000;
+  unsigned seed = 12345u;
+  std::string csv_path;
+  app.add_flag("--quick", quick, "sweep every 10 deg and 50 random targets (a smoke run)");
+  app.add_option("--models", models_text, "comma-separated models to run (A,B,C,D)");
+  app.add_option("--random", random_count, "number of random targets")->check(CLI::Range(0, 1000000));
+  app.add_option("--seed", seed, "seed of the random targets");
+  app.add_option("--csv", csv_path, "also write one row per solve to this CSV file");
+  CLI11_PARSE(app, argc, argv);
+
+  std::vector<Model> models;
+  {
+    std::stringstream in(models_text);
+    std::string item;
+    while (std::getline(in, item, ',')) {
+      try {
+        models.push_back(retarget::core::ParseModel(item));
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "retarget_bench_planner: --models: %s\n", e.what());
+        return 2;
+      }
+    }
+  }
+  if (quick) random_count = std::min(random_count, 50);
+  const int sweep_step = quick ? 10 : 1;
+
+  std::vector<Target> sweep;
+  for (int deg = 1; deg <= 180; deg += sweep_step) sweep.push_back({static_cast<double>(deg), 100.0});
+  std::vector<Target> random;
+  {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> angle(-180.0, 180.0);
+    std::uniform_real_distribution<double> log_distance(std::log(1.5), std::log(1000.0));
+    std::uniform_int_distribution<int> pick(0, 4);
+    for (int i = 0; i < random_count; ++i) {
+      const double psi = angle(rng);
+      const double d = pick(rng) == 0 ? kInf : std::exp(log_distance(rng));
+      random.push_back({psi, d});
+    }
+  }
+
+  std::printf("retarget_bench_planner: sweep Psi = 1..180 deg step %d (R = 100), %d random targets "
+              "(seed %u), default PlannerOptions\n", sweep_step, random_count, seed);
+  std::vector<Record> all;
+  struct ModelRows { Model model; Row sweep_cold, sweep_warm, random_cold, random_warm; };
+  std::vector<ModelRows> summary;
+  for (Model model : models) {
+    std::vector<Record> sweep_cold, sweep_warm, random_cold, random_warm;
+    for (const Target& t : sweep) {
+      const planner::PlanningProblem p = MakeProblem(model, t);
+      sweep_cold.push_back(MakeRecord("sweep", "cold", t, p, planner::Solve(p)));
+    }
+    {
+      planner::Planner warm;
+      for (const Target& t : sweep) {
+        const planner::PlanningProblem p = MakeProblem(model, t);
+        sweep_warm.push_back(MakeRecord("sweep", "warm", t, p, warm.Solve(p)));
+      }
+    }
+    for (const Target& t : random) {
+      const planner::PlanningProblem p = MakeProblem(model, t);
+      random_cold.push_back(MakeRecord("random", "cold", t, p, planner::Solve(p)));
+    }
+    {
+      planner::Planner warm;
+      for (const Target& t : random) {
+        warm.ClearCache();
+        Target neighbour = t;
+        neighbour.psi_deg = t.psi_deg < 179.0 ? t.psi_deg + 1.0 : t.psi_deg - 1.0;
+        (void)warm.Solve(MakeProblem(model, neighbour));
+        const planner::PlanningProblem p = MakeProblem(model, t);
+        random_warm.push_back(MakeRecord("random", "warm", t, p, warm.Solve(p)));
+      }
+    }
+    ModelRows rows{model, Summarise("sweep cold", sweep_cold), Summarise("sweep warm", sweep_warm),
+                   Summarise("random cold", random_cold), Summarise("random warm", random_warm)};
+    std::printf("\nModel %s\n", std::string(retarget::core::ModelName(model)).c_str());
+    std::printf("  %-14s %6s %9s %9s %9s %9s %10s %10s %9s %7s\n", "set", "solves", "optimal", "median", "p99",
+                "max", "integr.", "1 integr.", "solve /", "warm");
+    std::printf("  %-14s %6s %9s %9s %9s %9s %10s %10s %9s %7s\n", "", "", "", "ms", "ms", "ms", "/solve", "us",
+                "1 integr.", "starts");
+    for (const Row* r : {&rows.sweep_cold, &rows.sweep_warm, &rows.random_cold, &rows.random_warm}) PrintRow(*r);
+    summary.push_back(rows);
+    for (auto* set : {&sweep_cold, &sweep_warm, &random_cold, &random_warm}) {
+      for (const Record& r : *set) {
+        if (!r.optimal) {
+          std::printf("  FAILURE %s %s %s Psi=%.6f deg R=%s: %s -- %s\n", std::string(retarget::core::ModelName(model)).c_str(),
+                      r.set.c_str(), r.mode.c_str(), r.target.psi_deg, DistanceText(r.target.distance).c_str(),
+                      r.status.c_str(), r.message.c_str());
+        }
+        all.push_back(r);
+        all.back().set = std::string(retarget::core::ModelName(model)) + "," + r.set;
+      }
+    }
+  }
+
+  std::printf("\nAgainst issue 3's targets (2-core machine):\n");
+  for (const ModelRows& m : summary) {
+    const std::string name(retarget::core::ModelName(m.model));
+    auto rate = [](const Row& r) { return r.n ? 100.0 * r.optimal / r.n : 0.0; };
+    auto verdict = [](bool ok) { return ok ? "met" : "NOT met"; };
+    std::printf("  %s: sweep convergence 100%%: cold %.2f%% %s, warm %.2f%% %s\n", name.c_str(), rate(m.sweep_cold),
+                verdict(m.sweep_cold.optimal == m.sweep_cold.n), rate(m.sweep_warm),
+                verdict(m.sweep_warm.optimal == m.sweep_warm.n));
+    std::printf("  %s: random convergence >= 99.9%%: cold %.2f%% %s, warm %.2f%% %s\n", name.c_str(),
+                rate(m.random_cold), verdict(rate(m.random_cold) >= 99.9), rate(m.random_warm),
+                verdict(rate(m.random_warm) >= 99.9));
+    if (m.model == Model::C || m.model == Model::D) {
+      const double cold_median = std::max(m.sweep_cold.median_ms, m.random_cold.median_ms);
+      const double cold_p99 = std::max(m.sweep_cold.p99_ms, m.random_cold.p99_ms);
+      const double warm_median = std::max(m.sweep_warm.median_ms, m.random_warm.median_ms);
+      std::printf("  %s: cold median <= 10 ms: %.3f ms %s; cold p99 <= 100 ms: %.3f ms %s; warm median <= 1 ms: "
+                  "%.3f ms %s (worst of sweep and random)\n",
+                  name.c_str(), cold_median, verdict(cold_median <= 10.0), cold_p99, verdict(cold_p99 <= 100.0),
+                  warm_median, verdict(warm_median <= 1.0));
+    }
+  }
+
+  if (!csv_path.empty()) {
+    std::ofstream csv(csv_path);
+    if (!csv) {
+      std::fprintf(stderr, "retarget_bench_planner: cannot write %s\n", csv_path.c_str());
+      return 2;
+    }
+    csv << "model,set,mode,psi_deg,distance,status,optimal,solve_ms,integrations,warm_started,tf,integration_us\n";
+    csv.precision(12);
+    for (const Record& r : all) {
+      csv << r.set << "," << r.mode << "," << r.target.psi_deg << "," << DistanceText(r.target.distance) << ","
+          << r.status << "," << (r.optimal ? 1 : 0) << "," << r.solve_ms << "," << r.integrations << ","
+          << (r.warm_started ? 1 : 0) << "," << r.final_time << "," << r.integration_us << "\n";
+    }
+  }
+  return 0;
+}
