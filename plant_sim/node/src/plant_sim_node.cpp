@@ -30,11 +30,21 @@ dds::ReaderOptions<msg::TorqueCommand> CommandReaderOptions() {
   return options;
 }
 
+// Deadline the telemetry_reader profile requests (config/dds_profiles.xml). DDS matches a
+// writer only if it offers at most what the reader requests, so the plant never offers more.
+constexpr double kReaderProfileDeadlineS = 0.25;
+
 dds::WriterOptions TelemetryWriterOptions(const sim::PlantSimSettings& settings) {
   dds::WriterOptions options;
   if (!settings.as_fast_as_possible) {
     const double wall_period_s = 1.0 / (settings.telemetry_rate_hz * settings.real_time_factor);
-    options.deadline_s = 1.5 * wall_period_s;
+    options.deadline_s = std::min(1.5 * wall_period_s, kReaderProfileDeadlineS);
+    if (wall_period_s > kReaderProfileDeadlineS) {
+      std::fprintf(stderr,
+                   "plant_sim: warning: telemetry every %g wall seconds is slower than the %g s deadline "
+                   "readers request: they will report telemetry lost\n",
+                   wall_period_s, kReaderProfileDeadlineS);
+    }
   }
   return options;
 }

@@ -54,8 +54,9 @@ struct NodeCounters {
 class PlantSimNode {
  public:
   /// Builds every vehicle of `fleet` at its initial state and the DDS entities. The
-  /// telemetry writer offers a deadline of 1.5 telemetry periods in wall time (the
-  /// profile's when running as fast as possible). Throws std::invalid_argument for a bad
+  /// telemetry writer offers a deadline of 1.5 telemetry periods in wall time, at most the
+  /// 0.25 s the telemetry_reader profile requests (else no reader would match; a warning is
+  /// printed when telemetry is that slow); the profile's when running as fast as possible. Throws std::invalid_argument for a bad
   /// vehicle or settings, dds::DdsError when DDS cannot be set up.
   PlantSimNode(dds::Participant& participant, const config::Fleet& fleet,
                const sim::PlantSimSettings& settings);
