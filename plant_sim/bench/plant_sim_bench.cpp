@@ -1,6 +1,7 @@
 // retarget_bench_plant_sim: the plant simulator running as fast as it can (issue 2, "Must
 // show"). Figures are counters of each benchmark:
-//   sim_per_wall   simulated time units per wall second (the real-time factor achievable)
+//   sim_per_wall   simulated time units per wall second (the real-time factor achievable);
+//                  wall time, so a loaded machine lowers it (compare the CPU column)
 //   samples/s      telemetry samples produced (vehicles x samples) per wall second
 // Every run samples telemetry at 100 per simulated time unit (every 0.01), as the node does.
 //
@@ -102,7 +103,8 @@ void OneVehicle(benchmark::State& state) {
 BENCHMARK(OneVehicle)
     ->ArgNames({"model", "commanded"})
     ->ArgsProduct({{0, 1, 2, 3}, {0, 1}})
-    ->Unit(benchmark::kMillisecond);
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();  // rates per wall second
 
 void Fleet(benchmark::State& state) {
   const int vehicles = static_cast<int>(state.range(0));
@@ -136,7 +138,8 @@ void Fleet(benchmark::State& state) {
 BENCHMARK(Fleet)
     ->ArgNames({"vehicles", "commanded"})
     ->ArgsProduct({{100}, {0, 1}})
-    ->Unit(benchmark::kMillisecond);
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 #ifdef RETARGET_BENCH_WITH_DDS
 // The node itself: Step() = drain commands, advance every vehicle one sample, publish.
