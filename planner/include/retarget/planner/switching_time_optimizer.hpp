@@ -289,8 +289,10 @@ struct StructureSearchOptions {
   std::vector<BangBangStructure> structures;
   /// Starting points per structure: the first spaces the switches evenly over the reference
   /// time, the others scale t_f and jitter the switches (deterministically from `seed`).
-  /// More starts find more local minima, at proportional cost.
-  int starts_per_structure = 3;
+  /// More starts find more local minima, at proportional cost. The structures overlap (a
+  /// structure with more switches collapses onto simpler ones), so on 80 test targets of
+  /// models C and D 1, 2, 3 and 4 starts gave the same best t_f to 1e-10; 2 keeps a margin.
+  int starts_per_structure = 2;
   /// Seed of the jitter of starts after the first.
   unsigned seed = 20240601u;
   /// Options of each solve.
