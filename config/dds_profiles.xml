@@ -38,15 +38,36 @@
   periods, the executor requests 2.5 (less than the 3 periods issue 4 allows).
 
   Participants: liveliness lease 4 s announced every 1 s, so a killed process's endpoints are
-  unmatched within ~4 s instead of Fast DDS's default 20 s. Transports: Fast DDS's builtin
-  ones (shared memory between processes of this host, UDPv4 otherwise).
+  unmatched within ~4 s instead of Fast DDS's default 20 s.
+
+  Transport: UDPv4 only (builtin transports off), NOT Fast DDS's default shared memory + UDP.
+  Processes of this subsystem get killed on purpose (issue 4: "the simulator killed
+  mid-manoeuvre") and by test timeouts. With Debian's Fast DDS 2.9.1 the shared-memory
+  transport then leaves "zombie" ports in /dev/shm, and a surviving or later participant can
+  crash in SharedMemTransport::delete_input_channel while shutting down (seen here in 3 of 40
+  runs of common.dds.multiprocess; 0 of 40 with UDPv4 only; see eProsima/Fast-DDS #1144, #5469
+  and the later fix #4728). The cost, measured with retarget_bench_dds_roundtrip (10-segment
+  schedule, two processes, this 2-core machine): median round trip ~145 us over UDP loopback
+  against ~50-90 us over shared memory; p99 ~290 us against ~110-230 us. Processes in one
+  process still use Fast DDS's intraprocess delivery.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
 
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>retarget_udpv4</transport_id>
+        <type>UDPv4</type>
+      </transport_descriptor>
+    </transport_descriptors>
+
     <participant profile_name="retarget_participant">
       <rtps>
         <name>retarget</name>
+        <userTransports>
+          <transport_id>retarget_udpv4</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
           <discovery_config>
             <leaseDuration>

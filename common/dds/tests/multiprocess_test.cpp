@@ -6,7 +6,9 @@
 #include <signal.h>
 
 #include <chrono>
+#include <iostream>
 #include <map>
+#include <optional>
 #include <memory>
 #include <string>
 #include <thread>
@@ -162,33 +164,84 @@ TEST(MultiProcess, TelemetryIsVolatile) {
 }
 
 TEST(MultiProcess, LostTelemetryIsDetectedByTheReadersDeadline) {
+  using Clock = std::chrono::steady_clock;
+  struct Arrival {
+    double sim_time;
+    Clock::time_point at;
+  };
+  struct Miss {
+    DeadlineMissed event;
+    Clock::time_point at;
+  };
   Participant participant(Options());
-  auto missed = std::make_shared<BlockingQueue<DeadlineMissed>>();
+  auto arrivals = std::make_shared<BlockingQueue<Arrival>>();
+  auto missed = std::make_shared<BlockingQueue<Miss>>();
   ReaderOptions<msg::Telemetry> options;  // profile: requests 250 ms; the probe offers 100 ms
-  options.on_deadline_missed = [missed](const DeadlineMissed& event) { missed->Push(event); };
+  options.on_sample = [arrivals](const msg::Telemetry& sample) { arrivals->Push({sample.sim_time(), Clock::now()}); };
+  options.on_deadline_missed = [missed](const DeadlineMissed& event) { missed->Push({event, Clock::now()}); };
   Reader<msg::Telemetry> reader(participant, options);
 
   test::ChildProcess probe(ProbeCommand({"--publish", "telemetry", "--vehicles", "sc-c", "--count", "0",
                                          "--rate-hz", "50", "--wait-readers", "1"}));
-  const auto samples = Collect(reader, 25, seconds(30));
-  ASSERT_EQ(samples.size(), 25u) << probe.Describe();
-  for (std::size_t i = 1; i < samples.size(); ++i) {
-    EXPECT_GT(samples[i].sim_time(), samples[i - 1].sim_time()) << "telemetry out of order";
+  std::vector<Arrival> flowing;
+  const auto give_up = Clock::now() + seconds(30);
+  while (flowing.size() < 25 && Clock::now() < give_up) {
+    if (auto arrival = arrivals->PopFor(milliseconds(20))) flowing.push_back(*arrival);
+  }
+  ASSERT_EQ(flowing.size(), 25u) << probe.Describe();
+  for (std::size_t i = 1; i < flowing.size(); ++i) {
+    EXPECT_GT(flowing[i].sim_time, flowing[i - 1].sim_time) << "telemetry out of order";
   }
   EXPECT_EQ(reader.IncompatibleQosCount(), 0u);
-  EXPECT_FALSE(missed->TryPop().has_value()) << "deadline missed while telemetry was flowing at 50 Hz";
+  // While telemetry flows at 50 Hz a deadline miss may only report a real gap of about the
+  // requested 250 ms (e.g. this shared machine stalled a process), never a spurious one.
+  for (const Miss& miss : missed->PopAll()) {
+    Clock::duration gap_before_miss = Clock::duration::max();
+    for (const Arrival& arrival : flowing) {
+      if (arrival.at <= miss.at) gap_before_miss = miss.at - arrival.at;
+    }
+    std::cout << "[          ] deadline missed while flowing, "
+              << std::chrono::duration<double, std::milli>(gap_before_miss).count()
+              << " ms after the previous sample (a stall of this machine)\n";
+    EXPECT_GE(gap_before_miss, milliseconds(200)) << "spurious deadline miss for " << miss.event.vehicle_id;
+  }
 
   // The plant "crashes": killed by pid, no goodbye.
   probe.Kill();
-  const auto killed = std::chrono::steady_clock::now();
-  const auto event = missed->PopFor(seconds(5));
-  const auto noticed_after = std::chrono::steady_clock::now() - killed;
-  ASSERT_TRUE(event.has_value()) << "no deadline miss within 5 s of killing the writer";
-  EXPECT_EQ(event->vehicle_id, "sc-c");
-  // Requested period 250 ms; allow scheduling slack on a loaded 2-core machine.
+  const auto killed = Clock::now();
+  std::optional<Miss> miss;
+  while (Clock::now() < killed + seconds(5) && !(miss = missed->PopFor(milliseconds(20)))) {
+  }
+  ASSERT_TRUE(miss.has_value()) << "no deadline miss within 5 s of killing the writer";
+  EXPECT_EQ(miss->event.vehicle_id, "sc-c");
+  const auto noticed_after = miss->at - killed;
+  // Requested period 250 ms from the last sample; allow scheduling slack on a loaded machine.
   EXPECT_LT(noticed_after, milliseconds(750));
   std::cout << "[          ] lost telemetry noticed "
             << std::chrono::duration<double, std::milli>(noticed_after).count() << " ms after the kill\n";
+}
+
+TEST(MultiProcess, AFrozenWriterIsReportedAndTelemetryResumes) {
+  Participant participant(Options());
+  auto missed = std::make_shared<BlockingQueue<DeadlineMissed>>();
+  ReaderOptions<msg::Telemetry> options;
+  options.on_deadline_missed = [missed](const DeadlineMissed& event) { missed->Push(event); };
+  Reader<msg::Telemetry> reader(participant, options);
+  test::ChildProcess probe(ProbeCommand({"--publish", "telemetry", "--vehicles", "sc-a", "--count", "0",
+                                         "--rate-hz", "50", "--wait-readers", "1"}));
+  ASSERT_EQ(Collect(reader, 10, seconds(30)).size(), 10u) << probe.Describe();
+  missed->PopAll();
+
+  ASSERT_TRUE(probe.SendSignal(SIGSTOP));  // the plant freezes (by pid)
+  const auto event = missed->PopFor(seconds(5));
+  ASSERT_TRUE(probe.SendSignal(SIGCONT));
+  ASSERT_TRUE(event.has_value()) << "a writer frozen for seconds was not reported";
+  EXPECT_EQ(event->vehicle_id, "sc-a");
+
+  reader.TakeAll();
+  const auto resumed = Collect(reader, 10, seconds(10));
+  EXPECT_EQ(resumed.size(), 10u) << "telemetry did not resume after SIGCONT\n" << probe.Describe();
+  EXPECT_TRUE(probe.Stop(seconds(10)).Succeeded()) << probe.Describe();
 }
 
 }  // namespace

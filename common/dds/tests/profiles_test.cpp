@@ -2,12 +2,14 @@
 // topic's writer and reader get the QoS the subsystem relies on (read back from the created
 // DataWriter / DataReader, not from the file). In-process, own domain.
 #include <chrono>
+#include <iostream>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
 
 #include <fastdds/dds/log/Log.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <gtest/gtest.h>
 
 #include "retarget/dds/participant.hpp"
@@ -20,13 +22,24 @@ namespace {
 
 namespace fdds = eprosima::fastdds::dds;
 
-// Collects every Fast DDS log entry of Warning or Error level.
+// Collects every Fast DDS log entry of Warning or Error level, except one that says nothing
+// about the profiles: the shared-memory transport's "Port N Zombie. Reset the port", logged
+// when this participant reuses a /dev/shm port left by a process that was killed earlier
+// (e.g. by the multi-process test's simulated crash). Those are printed, not counted.
 class CollectingConsumer : public fdds::LogConsumer {
  public:
   explicit CollectingConsumer(std::shared_ptr<std::vector<std::string>> sink) : sink_(std::move(sink)) {}
   void Consume(const fdds::Log::Entry& entry) override {
+    const std::string category = entry.context.category != nullptr ? entry.context.category : "";
+    const std::string text = std::string(entry.kind == fdds::Log::Error ? "error" : "warning") + " [" + category +
+                             "]: " + entry.message;
     std::lock_guard<std::mutex> lock(mutex_);
-    sink_->push_back((entry.kind == fdds::Log::Error ? "error: " : "warning: ") + entry.message);
+    if (entry.kind == fdds::Log::Warning && category == "RTPS_TRANSPORT_SHM" &&
+        entry.message.find("Zombie. Reset the port") != std::string::npos) {
+      std::cout << "[          ] not counted (stale /dev/shm port of a killed process): " << text << "\n";
+      return;
+    }
+    sink_->push_back(text);
   }
 
  private:
@@ -99,6 +112,12 @@ TEST(Profiles, LoadWithoutWarningsAndGiveTheDocumentedQos) {
     EXPECT_EQ(participant_qos.name().to_string(), "profiles_test");
     EXPECT_EQ(participant_qos.wire_protocol().builtin.discovery_config.leaseDuration.seconds, 4);
     EXPECT_EQ(participant_qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod.seconds, 1);
+    // UDPv4 only: no shared-memory transport (see the comment in dds_profiles.xml).
+    EXPECT_FALSE(participant_qos.transport().use_builtin_transports);
+    ASSERT_EQ(participant_qos.transport().user_transports.size(), 1u);
+    EXPECT_NE(dynamic_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor*>(
+                  participant_qos.transport().user_transports.front().get()),
+              nullptr);
 
     const auto reliable = fdds::RELIABLE_RELIABILITY_QOS;
     const auto durable = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
