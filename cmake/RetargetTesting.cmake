@@ -51,8 +51,9 @@ function(retarget_add_integration_test name)
     add_dependencies(${name} ${process})
   endforeach()
 
+  set(labels integration ${ARG_LABELS})
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES
-    LABELS "integration;${ARG_LABELS}"
+    LABELS "${labels}"
     TIMEOUT ${ARG_TIMEOUT})
 endfunction()

@@ -30,12 +30,15 @@ const char* PolicyName(fdds::QosPolicyId_t id) {
   }
 }
 
-// Deadline override: a positive, finite number of seconds.
+// Deadline override: a positive, finite number of seconds that fits Fast DDS's 32-bit
+// seconds field (capped far below it: a deadline of days detects nothing useful).
+constexpr double kMaxDeadlineS = 1e6;
+
 eprosima::fastrtps::Duration_t DeadlinePeriod(double seconds, const std::string& topic_name, const char* side) {
-  if (!std::isfinite(seconds) || seconds <= 0.0) {
+  if (!std::isfinite(seconds) || seconds <= 0.0 || seconds > kMaxDeadlineS) {
     std::ostringstream message;
     message << "deadline_s of the " << side << " of DDS topic '" << topic_name << "' is " << seconds
-            << ": it must be a positive, finite number of seconds";
+            << ": it must be a positive, finite number of seconds, at most " << kMaxDeadlineS;
     throw DdsError(message.str());
   }
   return eprosima::fastrtps::Duration_t(static_cast<long double>(seconds));

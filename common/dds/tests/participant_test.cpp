@@ -112,7 +112,7 @@ TEST(ParticipantErrors, UnknownProfiles) {
 
 TEST(ParticipantErrors, BadDeadlines) {
   Participant participant(TestOptions());
-  for (double bad : {0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+  for (double bad : {0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity(), 3e9}) {
     WriterOptions writer_options;
     writer_options.deadline_s = bad;
     EXPECT_DDS_ERROR(Writer<msg::Telemetry>(participant, writer_options),

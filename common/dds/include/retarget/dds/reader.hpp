@@ -30,7 +30,7 @@ struct ReaderOptions {
   std::string topic_name;
   /// Reader profile in the profiles file; empty means TopicTraits<T>::kReaderProfile.
   std::string profile;
-  /// Requested deadline period, wall-clock seconds (> 0, finite), replacing the profile's.
+  /// Requested deadline period, wall-clock seconds (> 0, <= 1e6), replacing the profile's.
   /// The executor sets about 2.5 telemetry periods in wall time; it must be >= the period
   /// the writers offer, or DDS will not match them.
   std::optional<double> deadline_s;
@@ -70,7 +70,7 @@ class Reader {
 
   /// Creates the reader on `participant`'s subscriber. Durable samples may be delivered as
   /// soon as the constructor returns.
-  /// @throws DdsError if the profile is absent, deadline_s is not a positive finite number,
+  /// @throws DdsError if the profile is absent, deadline_s is not in (0, 1e6] seconds,
   ///         the topic exists with another type, or Fast DDS refuses the QoS.
   explicit Reader(Participant& participant, Options options = {})
       : state_(std::make_shared<State>(options)) {

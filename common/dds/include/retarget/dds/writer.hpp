@@ -21,7 +21,7 @@ struct WriterOptions {
   std::string topic_name;
   /// Writer profile in the profiles file; empty means TopicTraits<T>::kWriterProfile.
   std::string profile;
-  /// Offered deadline period, wall-clock seconds (> 0, finite), replacing the profile's.
+  /// Offered deadline period, wall-clock seconds (> 0, <= 1e6), replacing the profile's.
   /// The plant sets it to about 1.5 telemetry periods in wall time (see dds_profiles.xml):
   /// it must not exceed the deadline its readers request, or DDS will not match them.
   std::optional<double> deadline_s;
@@ -39,7 +39,7 @@ class Writer {
   using Traits = TopicTraits<T>;
 
   /// Creates the writer on `participant`'s publisher.
-  /// @throws DdsError if the profile is absent, deadline_s is not a positive finite number,
+  /// @throws DdsError if the profile is absent, deadline_s is not in (0, 1e6] seconds,
   ///         the topic exists with another type, or Fast DDS refuses the QoS.
   explicit Writer(Participant& participant, WriterOptions options = {})
       : core_(std::make_unique<detail::WriterCore>(
