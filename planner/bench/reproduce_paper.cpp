@@ -14,7 +14,7 @@
 //      (the paper's Figs. 7-8: "not singular");
 //   5. C against D and against B over the grid.
 //
-//   retarget_reproduce_paper [--grid-deg 0.5] [--tolerance-deg 1e-4] [--no-sto] [--models C,D]
+//   retarget_reproduce_paper [--grid-deg 1] [--tolerance-deg 1e-4] [--no-sto] [--models C,D]
 #include "retarget/planner/planner.hpp"
 #include "retarget/planner/switching_time_optimizer.hpp"
 
@@ -159,7 +159,7 @@ struct Transition {
 
 int main(int argc, char** argv) {
   CLI::App app{"Recompute the paper's claims (docs/REPRODUCTION.md)"};
-  double grid_deg = 0.5;
+  double grid_deg = 1.0;
   double tolerance_deg = 1e-4;
   bool no_sto = false;
   std::string models_text = "C,D";
@@ -255,11 +255,20 @@ int main(int argc, char** argv) {
           double a = grid[i - 1], b = grid[i];
           Outcome oa = sweep[i - 1], ob = sweep[i];
           while (b - a > tolerance_deg) {
-            const double mid = 0.5 * (a + b);
-            const Outcome om = Solve(method, model, mid);
+            // The midpoint, or if the solve fails there (reported), a nearby point inside the bracket.
+            double mid = 0.5 * (a + b);
+            Outcome om = Solve(method, model, mid);
             ++t.solves;
+            for (double shift : {0.1, -0.1, 0.2, -0.2, 0.3, -0.3}) {
+              if (om.ok) break;
+              std::printf("    FAILURE during bisection (%s, %s, Psi = %.6f deg): %s\n", MethodName(method),
+                          name.c_str(), mid, om.failure.c_str());
+              mid = 0.5 * (a + b) + shift * (b - a);
+              om = Solve(method, model, mid);
+              ++t.solves;
+            }
             if (!om.ok) {
-              std::printf("    (bisection solve failed at %.6f deg: %s)\n", mid, om.failure.c_str());
+              std::printf("    bisection stopped: no solve succeeded inside [%.6f, %.6f]\n", a, b);
               break;
             }
             if (feature.value(om) == v0) {

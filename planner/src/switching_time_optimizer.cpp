@@ -1077,7 +1077,7 @@ SwitchingSignCheck CheckSwitchingSigns(const SwitchingTimeProblem& problem, cons
   }
   const size_t n = pieces.size();
   std::vector<core::StateJacobian> transitions(n);
-  std::vector<State> starts(n);
+  std::vector<State> starts(n), ends(n);
   Augmented y;
   y.col(0) = problem.initial_state;
   double step = 0.25;
@@ -1098,21 +1098,30 @@ SwitchingSignCheck CheckSwitchingSigns(const SwitchingTimeProblem& problem, cons
     };
     IntegrateArc(rhs, norm, y, pieces[k].end - pieces[k].start, step, 100000, stats);
     transitions[k] = y.rightCols<4>();
+    ends[k] = y.col(0);
   }
   const State xf = y.col(0);
-  // lambda(start of piece k) = Phi(t_f, start_k)^T lambda(t_f), walking back from t_f.
+  // lambda at both ends of each piece: lambda(end_k) = Phi(t_f, end_k)^T lambda(t_f) and
+  // lambda(start_k) = Phi_k^T lambda(end_k), walking back from t_f. Both ends are checked with
+  // the piece's control, so a wrong sign on a short last (or first) arc is seen at t_f (or 0).
   const bool drives[2] = {DrivesU1(v.model), DrivesU2(v.model)};
-  std::vector<Eigen::Vector2d> switching(n);
-  State lambda = mult.final_costate;
-  for (size_t k = n; k-- > 0;) {
-    lambda = transitions[k].transpose() * lambda;
+  std::vector<Eigen::Vector2d> switching_start(n), switching_end(n);
+  auto switching_at = [&](const State& x, const State& lam) {
+    Eigen::Vector2d h;
     for (int i = 0; i < 2; ++i) {
       Control plus = Control::Zero(), minus = Control::Zero();
       plus(i) = 1.0;
       minus(i) = -1.0;
-      const State g = 0.5 * (core::StateDerivative(v, starts[k], plus) - core::StateDerivative(v, starts[k], minus));
-      switching[k](i) = drives[i] ? lambda.dot(g) : 0.0;
+      const State g = 0.5 * (core::StateDerivative(v, x, plus) - core::StateDerivative(v, x, minus));
+      h(i) = drives[i] ? lam.dot(g) : 0.0;
     }
+    return h;
+  };
+  State lambda = mult.final_costate;
+  for (size_t k = n; k-- > 0;) {
+    switching_end[k] = switching_at(ends[k], lambda);
+    lambda = transitions[k].transpose() * lambda;
+    switching_start[k] = switching_at(starts[k], lambda);
   }
   SwitchingSignCheck out;
   out.computed = true;
@@ -1123,15 +1132,19 @@ SwitchingSignCheck CheckSwitchingSigns(const SwitchingTimeProblem& problem, cons
   for (int i = 0; i < 2; ++i) {
     if (!drives[i]) continue;
     double scale = 0.0;
-    for (size_t k = 0; k < n; ++k) scale = std::max(scale, std::abs(switching[k](i)));
+    for (size_t k = 0; k < n; ++k) {
+      scale = std::max({scale, std::abs(switching_start[k](i)), std::abs(switching_end[k](i))});
+    }
     if (!(scale > 0.0)) continue;
     for (size_t k = 0; k < n; ++k) {
       if (pieces[k].end <= pieces[k].start) continue;  // zero-length piece at a coincident switch
-      const double value = pieces[k].u(i) * switching[k](i) / scale;
-      if (value > out.violation) {
-        out.violation = value;
-        out.control = i;
-        out.time = pieces[k].start;
+      for (const auto& [value, time] : {std::pair{pieces[k].u(i) * switching_start[k](i) / scale, pieces[k].start},
+                                         std::pair{pieces[k].u(i) * switching_end[k](i) / scale, pieces[k].end}}) {
+        if (value > out.violation) {
+          out.violation = value;
+          out.control = i;
+          out.time = time;
+        }
       }
     }
   }
@@ -1281,25 +1294,52 @@ StructureSearchSummary SearchSwitchingStructures(const Vehicle& vehicle, const S
                                               out.best.schedule, options.sign_check_samples,
                                               options.solver.integration_tolerance);
     for (int round = 0; round < options.max_refinements; ++round) {
-      const SwitchingSignCheck& check = out.best.sign_check;
+      const SwitchingSignCheck check = out.best.sign_check;
       if (!(check.violation > options.sign_violation_tolerance)) break;
-      BangBangSchedule refined = out.best.schedule;
-      const double tf = refined.final_time;
-      const double half_width = 0.01 * tf;
-      FlipInterval(check.control == 0 ? refined.u1 : refined.u2, check.time - half_width, check.time + half_width, tf);
-      problem.structure = refined.Structure();
-      SwitchingTimeGuess guess{tf, refined.u1.switch_times, refined.u2.switch_times};
-      SwitchingTimeSummary r = SolveSwitchingTimes(problem, guess, options.solver);
-      ++out.solves;
-      ++out.refinements;
-      out.integrations += r.integrations;
-      if (r.IsConverged()) {
-        r.sign_check = CheckSwitchingSigns({vehicle, initial_state, target, r.effective_structure}, r.schedule,
-                                           options.sign_check_samples, options.solver.integration_tolerance);
+      // Flip the violating control around the worst time, on a sub-interval of its arc there:
+      // at t_f (or 0) the flip covers the end of the last (start of the first) arc; inside an
+      // arc it is a new pair. A wide and a narrow pair are tried (new pairs are born narrow).
+      bool improved = false;
+      for (double width_fraction : {1e-3, 1e-5}) {
+        BangBangSchedule refined = out.best.schedule;
+        const double tf = refined.final_time;
+        ControlSchedule& c = check.control == 0 ? refined.u1 : refined.u2;
+        double arc_start = 0.0, arc_end = tf;
+        for (double tau : c.switch_times) {
+          if (tau <= check.time) arc_start = tau;
+          if (tau > check.time) {
+            arc_end = tau;
+            break;
+          }
+        }
+        const double w = width_fraction * tf;
+        if (check.time >= tf * (1.0 - 1e-12)) {
+          FlipInterval(c, std::max(check.time - std::min(w, 0.5 * (arc_end - arc_start)), arc_start), tf, tf);
+        } else if (check.time <= tf * 1e-12) {
+          FlipInterval(c, 0.0, std::min(std::min(w, 0.5 * (arc_end - arc_start)), arc_end), tf);
+        } else {
+          const double half = std::min(w, 0.25 * std::min(check.time - arc_start, arc_end - check.time));
+          if (!(half > 0.0)) continue;
+          FlipInterval(c, check.time - half, check.time + half, tf);
+        }
+        problem.structure = refined.Structure();
+        SwitchingTimeGuess guess{tf, refined.u1.switch_times, refined.u2.switch_times};
+        SwitchingTimeSummary r = SolveSwitchingTimes(problem, guess, options.solver);
+        ++out.solves;
+        ++out.refinements;
+        out.integrations += r.integrations;
+        if (r.IsConverged()) {
+          r.sign_check = CheckSwitchingSigns({vehicle, initial_state, target, r.effective_structure}, r.schedule,
+                                             options.sign_check_samples, options.solver.integration_tolerance);
+        }
+        out.candidates.push_back(r);
+        if (r.IsConverged() && r.final_time < out.best.final_time) {
+          out.best = r;
+          improved = true;
+          break;
+        }
       }
-      out.candidates.push_back(r);
-      if (!r.IsConverged() || !(r.final_time < out.best.final_time)) break;
-      out.best = r;
+      if (!improved) break;
     }
   }
   out.runner_up_relative_gap = kInf;

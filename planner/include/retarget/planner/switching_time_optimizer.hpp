@@ -304,8 +304,10 @@ struct StructureSearchOptions {
   /// Sign violation (see SwitchingSignCheck::violation) above which the best candidate is
   /// refined. Numerical noise near the switches is ~1e-8.
   double sign_violation_tolerance = 1e-6;
-  /// Samples of the sign check.
-  int sign_check_samples = 256;
+  /// Samples of the sign check (uniform in time, plus both ends of every arc). A missing
+  /// switch pair is born as a sign change of H_ui over an interval that is narrow near a
+  /// change of structure; denser sampling sees it earlier, at linear cost (~1 ms per 256).
+  int sign_check_samples = 1024;
 
   /// True when starts_per_structure is in [1, 100], max_refinements in [0, 20],
   /// sign_violation_tolerance > 0, sign_check_samples >= 2, every structure is well formed
