@@ -46,10 +46,11 @@
   transport then leaves "zombie" ports in /dev/shm, and a surviving or later participant can
   crash in SharedMemTransport::delete_input_channel while shutting down (seen here in 3 of 40
   runs of common.dds.multiprocess; 0 of 40 with UDPv4 only; see eProsima/Fast-DDS #1144, #5469
-  and the later fix #4728). The cost, measured with retarget_bench_dds_roundtrip (10-segment
-  schedule, two processes, this 2-core machine): median round trip ~145 us over UDP loopback
-  against ~50-90 us over shared memory; p99 ~290 us against ~110-230 us. Processes in one
-  process still use Fast DDS's intraprocess delivery.
+  and the later fix #4728). Cost: none measurable here. retarget_bench_dds_roundtrip (10-segment
+  schedule, two processes, 2 shared cores), UDPv4 and shared memory runs interleaved: medians
+  54-111 us (UDPv4) and 67-158 us (shared memory), p99 122-3706 us and 145-337 us; the spread
+  is this machine's load, not the transport. Endpoints in one process still use Fast DDS's
+  intraprocess delivery.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
