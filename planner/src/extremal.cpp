@@ -269,6 +269,7 @@ ExtremalTrajectory IntegrateExtremal(const Vehicle& v, const State& x0, const Co
 
   // Chooses the control at an arc start: the sign of each switching function, or of its
   // rate where the function is (numerically) zero. Returns false at a doubly-zero point.
+  int undetermined = -1;  // a control whose switching function and rate both vanish
   auto choose_controls = [&](const Vec8& z, bool first) {
     const State x = z.head<4>();
     const Costate lambda = z.tail<4>();
@@ -293,6 +294,7 @@ ExtremalTrajectory IntegrateExtremal(const Vehicle& v, const State& x0, const Co
           u(i) = -SignOf(dS(i));
         } else if (pass == 1) {
           determined = false;
+          undetermined = i;
         }
       }
     }
@@ -302,7 +304,8 @@ ExtremalTrajectory IntegrateExtremal(const Vehicle& v, const State& x0, const Co
   Vec8 z;
   z << x0, lambda0;
   if (!choose_controls(z, true)) {
-    out.failure = "switching function and its rate both vanish at t = 0";
+    out.failure = "switching function H_u" + std::to_string(undetermined + 1) +
+                  " and its rate both vanish at t = 0 (a singular arc, Eq. (21))";
     return out;
   }
   out.initial_control = u;

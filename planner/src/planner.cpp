@@ -4,6 +4,8 @@
 #include "solver.hpp"
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <iomanip>
 #include <limits>
@@ -23,6 +25,9 @@ using detail::ShootingProblem;
 using detail::WorkCounters;
 
 constexpr double kPi = 3.14159265358979323846;
+// An answer slower than this many times the linearised minimum time is rejected (see
+// SolveWith); the largest ratio over the paper's sweep and random targets is about 1.5.
+constexpr double kSlowFactor = 3.0;
 
 std::string Num(double v, int precision = 17) {
   std::ostringstream out;
@@ -86,6 +91,7 @@ SearchSettings SettingsFrom(const PlannerOptions& o) {
   s.final_tolerance = o.integration_tolerance;
   s.polish_residual = std::max(std::min(1e-2 * o.boundary_tolerance, 1e-11),
                                50.0 * o.integration_tolerance);
+  s.polish_acceptable = 0.1 * o.boundary_tolerance;
   s.max_switches = o.max_switches;
   s.max_newton_iterations = o.max_newton_iterations;
   s.max_mbc_iterations = o.max_mbc_iterations;
@@ -97,21 +103,8 @@ SearchSettings SettingsFrom(const PlannerOptions& o) {
 // ------------------------------------------------------------------------------------------
 // Closed forms of models A and B.
 
-struct DoubleIntegratorSlew {
-  double final_time, switch_time, initial_sign;
-};
-
-// Minimum time for q'' = a u, |u| <= 1, from (0, v0) to (d, 0).
-DoubleIntegratorSlew MinimumTimeSlew(double d, double v0, double a) {
-  const double stopping = v0 * std::abs(v0) / (2.0 * a);
-  const double sign = (d >= stopping) ? 1.0 : -1.0;
-  // In the mirrored frame the first arc accelerates: vpeak = sqrt(a d + v0^2 / 2).
-  const double dm = sign * d, vm = sign * v0;
-  const double vpeak = std::sqrt(std::max(a * dm + 0.5 * vm * vm, 0.0));
-  const double t1 = std::max((vpeak - vm) / a, 0.0);
-  const double t2 = vpeak / a;
-  return {t1 + t2, t1, sign};
-}
+using detail::DoubleIntegratorSlew;
+using detail::MinimumTimeSlew;
 
 // The driven joint's acceleration per unit control, and its target angles (one per turn).
 void OneAxisGeometry(const PlanningProblem& p, double* accel, double* q0, double* v0,
@@ -448,11 +441,19 @@ bool ClosedFormExtremal(const ShootingProblem& P, const PlannerOptions& o, Extre
 // A solved problem kept for warm starts (canonical frame).
 struct CacheEntry {
   core::Vehicle vehicle;
-  core::State initial_state;
+  core::State initial_state;  // canonical frame
   double inverse_distance;
   double turn;
-  Extremal extremal;
+  Extremal extremal;          // canonical frame
   std::uint64_t last_used;
+  // The same plan in the original frame, for re-planning from a state along it.
+  double target_angle = 0.0;  // wrapped Psi
+  double target_distance = 0.0;
+  core::State x0_original = core::State::Zero();
+  Costate lambda0_original = Costate::Zero();
+  core::Control u0_original = core::Control::Zero();
+  std::vector<ScheduledSwitch> switches_original;
+  std::vector<core::State> path;  // x at uniform times k t_f / (path.size() - 1)
 };
 
 bool SameVehicle(const core::Vehicle& a, const core::Vehicle& b) {
@@ -489,6 +490,49 @@ class WarmStartCache {
     if (best_it == entries_.end() || !(best <= max_distance)) return false;
     best_it->last_used = ++clock_;
     *found = *best_it;
+    return true;
+  }
+
+  // The plan for the same vehicle and target whose trajectory passes closest to x0 (within
+  // max_distance in the state norm), and the time of that closest sample.
+  bool FindOnPath(const core::Vehicle& vehicle, const core::Target& target, const core::State& x0,
+                  double max_distance, CacheEntry* found, double* time) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const double psi = core::WrapAngle(target.angle_rad);
+    double best = std::numeric_limits<double>::infinity();
+    auto best_it = entries_.end();
+    double best_time = 0.0;
+    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+      if (!SameVehicle(it->vehicle, vehicle) || it->path.size() < 2 ||
+          std::abs(core::WrapAngle(it->target_angle - psi)) > 1e-12 ||
+          !(it->target_distance == target.distance)) {
+        continue;
+      }
+      const double dt = it->extremal.final_time / static_cast<double>(it->path.size() - 1);
+      // Distance to the polyline through the samples (projection onto each chord).
+      for (std::size_t k = 0; k + 1 < it->path.size(); ++k) {
+        const core::State a = it->path[k], chord = it->path[k + 1] - a;
+        const double len2 = chord.squaredNorm();
+        const double u = len2 > 0.0 ? std::clamp((x0 - a).dot(chord) / len2, 0.0, 1.0) : 0.0;
+        const double d = (a + u * chord - x0).norm();
+        const double t = (k + u) * dt;
+        // Interior only: at t = 0 it is the same problem (handled by FindNeighbour).
+        if (d < best && t > 1e-9 * it->extremal.final_time &&
+            t < it->extremal.final_time * (1.0 - 1e-9)) {
+          best = d;
+          best_it = it;
+          best_time = t;
+        }
+      }
+    }
+    if (std::getenv("RETARGET_PLANNER_DEBUG")) {
+      std::fprintf(stderr, "[planner] on-path lookup: %zu entries, nearest state distance %g at t %g\n",
+                   entries_.size(), best, best_time);
+    }
+    if (best_it == entries_.end() || !(best <= max_distance)) return false;
+    best_it->last_used = ++clock_;
+    *found = *best_it;
+    *time = best_time;
     return true;
   }
 
@@ -537,7 +581,9 @@ class WarmStartCache {
 namespace retarget::planner {
 namespace {
 
-bool IsChattering(const std::string& why) { return why.find("chattering") != std::string::npos; }
+// Failures that reveal a singular arc: a switching function vanishing with its rate, or
+// bang-bang chattering (more switches than max_switches).
+bool IsChattering(const std::string& why) { return why.find("singular arc") != std::string::npos; }
 
 // Cold search of models C and D (and the numerical check of A and B): the linear guess for
 // each turn direction, every strategy from it, continuation when they fail; every
@@ -573,10 +619,34 @@ std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o,
     return detail::SolveFromGuess(problem, l0, tf, settings, counters, deadline, e, why);
   };
 
+  const bool two_axis = P.vehicle.model == Model::C || P.vehicle.model == Model::D;
   for (double turn : turns) {
     if (deadline.Expired()) break;
     Extremal e;
     std::string why;
+    // Models C and D: the extremals of the linearised problem, each with its own structure
+    // (from rest one; with initial rates possibly two sign patterns, both tried).
+    bool solved_here = false;
+    if (two_axis) {
+      for (const detail::Guess& linear : detail::LinearExtremalGuesses(P, turn)) {
+        // From rest the linearised extremal alone; with initial rates also its variants
+        // with a short extra first arc.
+        const std::vector<detail::Guess> variants =
+            at_rest ? std::vector<detail::Guess>{linear}
+                    : detail::StructureVariants(linear, P.vehicle.model);
+        for (const detail::Guess& g : variants) {
+          if (deadline.Expired()) break;
+          std::string reason;
+          if (detail::SolveFromStructuredGuess(P, g, settings, counters, deadline, &e, &reason)) {
+            solved_here = accept(e) || solved_here;
+          } else {
+            note("linearised extremal: " + reason);
+          }
+        }
+        if (at_rest && solved_here) break;
+      }
+    }
+    if (solved_here) continue;
     if (direct(P, turn, &e, &why)) {
       accept(e);
       continue;
@@ -732,6 +802,54 @@ void FillSummary(const Frame& frame, const Verified& v, const PlannerOptions& o,
 
 }  // namespace
 
+namespace {
+
+// The tail of a cached plan from the time its trajectory passes closest to x0: costates
+// and remaining switches there, expressed in the new problem's canonical frame.
+bool TailGuess(const CacheEntry& planned, const core::State& x0, double t_near, const Frame& frame,
+               const PlannerOptions& o, Extremal* guess) {
+  const double tf = planned.extremal.final_time;
+  const ScheduledTrajectory traj =
+      IntegrateScheduled(planned.vehicle, planned.x0_original, planned.lambda0_original,
+                         planned.u0_original, planned.switches_original, tf,
+                         o.search_integration_tolerance, 20000, true);
+  if (!traj.ok) return false;
+  // Golden-section refinement of the closest time around the coarse sample.
+  const double h = tf / static_cast<double>(planned.path.size() - 1);
+  double a = std::max(0.0, t_near - h), b = std::min(tf, t_near + h);
+  auto distance = [&](double t) { return (EvaluatePieces(traj.pieces, t).head<4>() - x0).norm(); };
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  double c = b - g * (b - a), d = a + g * (b - a);
+  for (int i = 0; i < 40; ++i) {
+    if (distance(c) < distance(d)) {
+      b = d;
+    } else {
+      a = c;
+    }
+    c = b - g * (b - a);
+    d = a + g * (b - a);
+  }
+  const double t_star = 0.5 * (a + b);
+  if (!(t_star > 0.0 && t_star < tf)) return false;
+  core::Control u;
+  const Eigen::Matrix<double, 8, 1> z = EvaluatePieces(traj.pieces, t_star, &u);
+  guess->initial_costate = frame.sign * z.tail<4>();
+  guess->final_time = tf - t_star;
+  guess->structure.initial_control = frame.sign * u;
+  guess->structure.switch_controls.clear();
+  guess->switch_times.clear();
+  const double eps = 1e-9 * tf;
+  for (const ScheduledSwitch& s : planned.switches_original) {
+    if (s.time > t_star + eps) {
+      guess->structure.switch_controls.push_back(s.control);
+      guess->switch_times.push_back(s.time - t_star);
+    }
+  }
+  return guess->final_time > 0.0;
+}
+
+}  // namespace
+
 PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& options,
                       detail::WarmStartCache* cache) {
   const Deadline deadline(options.max_solve_time_ms);
@@ -764,6 +882,7 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
   WorkCounters counters;
   std::vector<Verified> candidates;
   std::string failures;
+  double remaining_on_cached_plan = std::numeric_limits<double>::infinity();
 
   if (P.vehicle.model == Model::A || P.vehicle.model == Model::B) {
     Extremal closed;
@@ -792,8 +911,58 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
     }
   } else {
     if (cache && options.use_warm_start) {
+      // Re-planning from a state along a cached plan (principle of optimality: its tail is
+      // optimal, so the costates there are the guess).
+      CacheEntry planned;
+      double t_near = 0.0;
+      if (cache->FindOnPath(problem.vehicle, problem.target, problem.initial_state,
+                            options.warm_start_max_angle_rad, &planned, &t_near)) {
+        remaining_on_cached_plan = planned.extremal.final_time - t_near;
+        Extremal guess;
+        if (TailGuess(planned, problem.initial_state, t_near, frame, options, &guess)) {
+          // The tail itself, and (off the path, where the tail's structure lacks the
+          // freedom to end at rest on target) the tail with a short extra first arc.
+          detail::Guess tail;
+          tail.lambda0 = guess.initial_costate;
+          tail.final_time = guess.final_time;
+          tail.structure = guess.structure;
+          tail.switch_times = guess.switch_times;
+          Extremal warm;
+          std::string why;
+          if (detail::SolveWarm(P, guess, settings, &counters, deadline, &warm, &why)) {
+            Verified v = Verify(P, warm, options);
+            if (v.status == PlanStatus::kOptimal) candidates.push_back(std::move(v));
+          } else {
+            failures = "warm start along a cached plan: " + why;
+          }
+          if (candidates.empty()) {
+            // Off the path the costates jump (the tail's structure lacks the freedom to end
+            // at rest on target): the variants with a short extra first arc, each solved
+            // states first, costates second.
+            const std::vector<detail::Guess> variants =
+                detail::StructureVariants(tail, P.vehicle.model);
+            for (std::size_t k = 1; k < variants.size() && !deadline.Expired(); ++k) {
+              Extremal e;
+              std::string reason;
+              if (detail::SolveStatesThenCostates(P, variants[k], settings, &counters, deadline, &e,
+                                                  &reason) &&
+                  detail::Polish(P, settings, &counters, deadline, &e, &reason)) {
+                Verified v = Verify(P, e, options);
+                if (v.status == PlanStatus::kOptimal) candidates.push_back(std::move(v));
+              } else {
+                failures += "; variant " + std::to_string(k) + ": " + reason;
+              }
+            }
+          }
+          summary.warm_started = !candidates.empty();
+        }
+      }
+      if (std::getenv("RETARGET_PLANNER_DEBUG") && !failures.empty()) {
+        std::fprintf(stderr, "[planner] %s\n", failures.c_str());
+      }
       CacheEntry neighbour;
-      if (cache->FindNeighbour(frame, options.warm_start_max_angle_rad, &neighbour)) {
+      if (candidates.empty() &&
+          cache->FindNeighbour(frame, options.warm_start_max_angle_rad, &neighbour)) {
         const Eigen::VectorXd scaled =
             detail::ScaleExtremal(P.vehicle.model, neighbour.extremal, neighbour.turn);
         Extremal guess = detail::UnscaleExtremal(P.vehicle.model, scaled,
@@ -823,8 +992,10 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
   for (const Verified& v : candidates) {
     if (v.status == PlanStatus::kOptimal) {
       ++optimal_count;
+      // Ties (e.g. Psi = 180 deg, both turns equally fast) keep the earlier candidate: the
+      // turn the shorter way first.
       if (!best || best->status != PlanStatus::kOptimal ||
-          v.extremal.final_time < best->extremal.final_time) {
+          v.extremal.final_time < best->extremal.final_time * (1.0 - 1e-9)) {
         best = &v;
       }
     } else if (!best || (best->status != PlanStatus::kOptimal &&
@@ -833,6 +1004,34 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
     }
   }
   summary.candidates_compared = optimal_count;
+  // Plausibility of the minimum (models C, D): the linearised problem's minimum time is a
+  // rough estimate; an answer far slower than it means only slow extremals were found,
+  // and a faster one almost certainly exists (seen when re-planning from a state just off
+  // the end of an optimal trajectory). Such an answer is not called optimal.
+  if (best && best->status == PlanStatus::kOptimal &&
+      (P.vehicle.model == Model::C || P.vehicle.model == Model::D)) {
+    double estimate = std::numeric_limits<double>::infinity();
+    for (const detail::Guess& g : detail::LinearExtremalGuesses(P, frame.turn)) {
+      estimate = std::min(estimate, g.final_time);
+    }
+    if (std::getenv("RETARGET_PLANNER_DEBUG")) {
+      std::fprintf(stderr, "[planner] t_f %.9g linearised estimate %.9g ratio %.3f\n",
+                   best->extremal.final_time, estimate, best->extremal.final_time / estimate);
+    }
+    // Starting near a cached optimal plan, the remaining time of that plan is a far better
+    // estimate (close to the answer, up to the square root of the distance from the path).
+    if (std::isfinite(remaining_on_cached_plan)) {
+      estimate = std::min(estimate, remaining_on_cached_plan);
+    }
+    if (best->extremal.final_time > kSlowFactor * estimate) {
+      Verified* slow = const_cast<Verified*>(best);
+      slow->status = PlanStatus::kNotConverged;
+      slow->message = "only a slow extremal was found (t_f " + Num(best->extremal.final_time, 6) +
+                      ", " + Num(best->extremal.final_time / estimate, 3) +
+                      " times the linearised estimate " + Num(estimate, 6) +
+                      "): a faster one exists and was missed, so this is not returned as optimal";
+    }
+  }
   if (!best) {
     summary.status = deadline.Expired() ? PlanStatus::kTimeLimit
                      : IsChattering(failures) ? PlanStatus::kSingularArc
@@ -852,6 +1051,21 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
     entry.inverse_distance = P.target.InverseDistance();
     entry.turn = frame.turn;
     entry.extremal = best->extremal;
+    entry.target_angle = core::WrapAngle(problem.target.angle_rad);
+    entry.target_distance = problem.target.distance;
+    entry.x0_original = problem.initial_state;
+    entry.lambda0_original = frame.sign * best->extremal.initial_costate;
+    entry.u0_original = frame.sign * best->extremal.structure.initial_control;
+    for (std::size_t k = 0; k < best->extremal.switch_times.size(); ++k) {
+      entry.switches_original.push_back(
+          {best->extremal.switch_times[k], best->extremal.structure.switch_controls[k]});
+    }
+    constexpr int kPathSamples = 65;
+    for (int k = 0; k < kPathSamples; ++k) {
+      const double t = best->extremal.final_time * k / (kPathSamples - 1);
+      entry.path.push_back(
+          frame.StateOut(EvaluatePieces(best->extremal.trajectory.pieces, t).head<4>()));
+    }
     cache->Insert(std::move(entry));
   }
   return finish();

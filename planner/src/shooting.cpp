@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -46,6 +47,12 @@ void TransversalityGradients(const core::Target& target, const core::State& x,
 }
 
 double MaxAbs(const Eigen::VectorXd& v) { return v.size() ? v.cwiseAbs().maxCoeff() : 0.0; }
+
+std::string Short(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.3g", v);
+  return buffer;
+}
 
 }  // namespace
 
@@ -381,17 +388,24 @@ SolveOutcome SolveNewton(ResidualFunction& F, const Eigen::VectorXd& p0,
     };
     Eigen::VectorXd p_new, r_new;
     bool accepted = false;
-    const Eigen::VectorXd newton = J.colPivHouseholderQr().solve(-out.r);
-    if (newton.allFinite()) {
-      const Eigen::VectorXd dp = limited(newton);
+    auto line_search = [&](const Eigen::VectorXd& direction) {
+      if (!direction.allFinite()) return false;
+      const Eigen::VectorXd dp = limited(direction);
       double alpha = 1.0;
-      for (int ls = 0; ls < 8 && !accepted; ++ls) {
+      for (int ls = 0; ls < 8; ++ls) {
         p_new = out.p + alpha * dp;
-        if (F.Evaluate(p_new, &r_new) && r_new.norm() < (1.0 - 1e-4 * alpha) * norm0) {
-          accepted = true;
-        }
+        if (F.Evaluate(p_new, &r_new) && r_new.norm() < (1.0 - 1e-4 * alpha) * norm0) return true;
         alpha *= 0.5;
       }
+      return false;
+    };
+    accepted = line_search(J.colPivHouseholderQr().solve(-out.r));
+    if (!accepted && jacobian_fresh) {
+      // Minimum-norm step: where the system is rank-deficient (e.g. no switch left, so some
+      // costate directions do not affect the residual) it takes the smallest correction.
+      Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(J);
+      cod.setThreshold(1e-10);
+      accepted = line_search(cod.solve(-out.r));
     }
     if (!accepted && jacobian_fresh) {
       // Levenberg-Marquardt steps of growing damping.
@@ -415,7 +429,7 @@ SolveOutcome SolveNewton(ResidualFunction& F, const Eigen::VectorXd& p0,
         have_jacobian = false;
         continue;
       }
-      out.failure = "no descent step (residual " + std::to_string(MaxAbs(out.r)) + ")";
+      out.failure = "no descent step (residual " + Short(MaxAbs(out.r)) + ")";
       return out;
     }
     const double ratio = r_new.norm() / norm0;
@@ -423,7 +437,7 @@ SolveOutcome SolveNewton(ResidualFunction& F, const Eigen::VectorXd& p0,
     if (stalls >= 4) {
       out.p = p_new;
       out.r = r_new;
-      out.failure = "stalled (residual " + std::to_string(MaxAbs(out.r)) + ")";
+      out.failure = "stalled (residual " + Short(MaxAbs(out.r)) + ")";
       return out;
     }
     // Broyden update for the next iteration (rebuild when progress is slow).
@@ -441,7 +455,7 @@ SolveOutcome SolveNewton(ResidualFunction& F, const Eigen::VectorXd& p0,
   out.converged = MaxAbs(out.r) <= options.residual_tolerance;
   out.jacobian = J;
   if (!out.converged) {
-    out.failure = "Newton iteration limit (residual " + std::to_string(MaxAbs(out.r)) + ")";
+    out.failure = "Newton iteration limit (residual " + Short(MaxAbs(out.r)) + ")";
   }
   return out;
 }
@@ -556,7 +570,7 @@ SolveOutcome SolveMinimizingBoundaryCondition(ShootingFunction& F, const Eigen::
   }
   if (F.Evaluate(out.p, &out.r)) {
     out.converged = MaxAbs(out.r) <= options.constraint_tolerance;
-    if (!out.converged) out.failure = "SLSQP stopped with residual " + std::to_string(MaxAbs(out.r));
+    if (!out.converged) out.failure = "SLSQP stopped with residual " + Short(MaxAbs(out.r));
   } else {
     out.failure = "SLSQP iterate does not integrate: " + F.last_trajectory().failure;
   }

@@ -30,6 +30,7 @@ struct SearchSettings {
   double search_tolerance = 1e-10;    ///< integration tolerance while searching
   double final_tolerance = 1e-12;     ///< integration tolerance of the polish
   double polish_residual = 1e-11;     ///< Newton target of the polish
+  double polish_acceptable = 1e-9;    ///< a polish that stalls below this still counts
   int max_switches = 24;
   int max_newton_iterations = 25;
   int max_mbc_iterations = 60;
@@ -37,12 +38,62 @@ struct SearchSettings {
   bool mbc_first = false;             ///< run it first on every cold guess (the paper's order)
 };
 
-/// The small-turn (linearised, rest-to-rest) extremal as a guess for a turn of `turn` rad
-/// of link 2: each control switches once, at t_f / 2, as for a pair of double integrators
-/// q'' = B u (B = the rate rows of G(x0)); lambda_q = nu c with c = (1, 1) (the absolute
-/// angle of link 2), lambda_v(t) = nu c (t_f / 2 - t), t_f = 2 sqrt(|turn| / sum_i |c^T b_i|),
-/// and nu fixed by H(0) = 0. Exact for models A and B from rest.
+/// Minimum-time slew of a double integrator q'' = a u, |u| <= 1, from (0, v0) to (d, 0):
+/// one switch; initial_sign is the first arc's u.
+struct DoubleIntegratorSlew {
+  double final_time = 0.0;
+  double switch_time = 0.0;
+  double initial_sign = 1.0;
+};
+DoubleIntegratorSlew MinimumTimeSlew(double d, double v0, double a);
+
+/// The linearised extremal as a guess for a turn of `turn` rad of link 2: the vehicle as a
+/// pair of double integrators q'' = B u (B = the rate rows of G(x0)), link 2's absolute
+/// angle c^T q (c = (1, 1)) slewed by `turn` from its rate c^T q'(0) with the acceleration
+/// sum_i |c^T b_i|: each control switches once, at the slew's switch t_s (t_f / 2 from
+/// rest); lambda_q = nu c, lambda_v(t) = nu c (t_s - t), nu fixed by H(0) = 0. Exact for
+/// models A and B.
 void LinearGuess(const ShootingProblem& problem, double turn, Costate* lambda0, double* final_time);
+
+/// A starting point for the search: costates, t_f and the structure with its times.
+struct Guess {
+  Costate lambda0 = Costate::Zero();
+  double final_time = 0.0;
+  SwitchStructure structure;
+  std::vector<double> switch_times;
+};
+
+/// Extremals of the linearised problem (models C and D): the mass matrix frozen at x(0),
+/// q'' = B u, each control switching once (S_i is linear in t), link 2's absolute angle
+/// c^T q turned by `turn` and both rates brought to rest from the rates of x(0). In closed
+/// form: t_i = (t_f - s_i w_i) / 2 with w = B^-1 q'(0), and t_f the root of a quadratic.
+/// Both sign patterns s = +-(sign c^T b_1, sign c^T b_2) are returned when they exist (from
+/// rest only the one that turns the right way does). Costates lambda_q = nu c,
+/// lambda_v(0) = B^-T (nu c^T b_i t_i)_i, nu from H(0) = 0.
+std::vector<Guess> LinearExtremalGuesses(const ShootingProblem& problem, double turn);
+
+/// Variants of a guess for a moving initial state: the guess itself and, for each driven
+/// control and for both together, the structure with a short extra first arc of the
+/// opposite sign (an arc that a perturbed state may need to reach the target with rates
+/// zero: 3 terminal conditions need at least 2 switches plus t_f).
+std::vector<Guess> StructureVariants(const Guess& guess, core::Model model);
+
+/// "States first, costates second" for a fixed structure: solves the terminal conditions
+/// x2(t_f) = x4(t_f) = 0, e(t_f) = 0 for the switching times and t_f alone (the controls
+/// are prescribed, so no costate is needed: 3 equations, as many unknowns when the
+/// structure has two switches), then the costates from the linear conditions H_{c_k}(tau_k)
+/// = 0, (22) and H(0) = 0 along that trajectory (the costate equation (14) is linear in
+/// lambda: its transition matrix comes from four integrations). No costate guess is needed,
+/// which matters where the costates depend discontinuously on the initial state (re-planning
+/// from a state just off an optimal trajectory). Models C and D only.
+bool SolveStatesThenCostates(const ShootingProblem& problem, const Guess& guess,
+                             const SearchSettings& settings, WorkCounters* counters,
+                             const Deadline& deadline, Extremal* out, std::string* why);
+
+/// Solves from a guess with its own structure (structure-fixed Newton with repair).
+bool SolveFromStructuredGuess(const ShootingProblem& problem, const Guess& guess,
+                              const SearchSettings& settings, WorkCounters* counters,
+                              const Deadline& deadline, Extremal* out, std::string* why);
 
 /// Structure-fixed Newton (StructuredShooting) from (lambda0, final_time, structure, times),
 /// repaired until consistent: after each converge the switching functions are scanned on
