@@ -1,10 +1,13 @@
 # retarget_planner: the minimum-time pointing solver (issue 3). DDS-free: retarget_core,
 # NLopt and Eigen only. The DDS planner process lives in node/ (the lead's).
+#   extremal/shooting/solver/planner: the costate method of Secs. III-IV (planner.hpp)
+#   switching_time_optimizer: the independent second method (STO, its own owner)
 add_library(retarget_planner
   src/extremal.cpp
   src/shooting.cpp
   src/solver.cpp
   src/planner.cpp
+  src/switching_time_optimizer.cpp
 )
 target_include_directories(retarget_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(retarget_planner PUBLIC retarget_core Eigen3::Eigen PRIVATE NLopt::nlopt)
@@ -18,6 +21,26 @@ if(BUILD_TESTING)
   target_link_libraries(retarget_planner_test PRIVATE retarget_planner GTest::gtest_main)
   add_test(NAME planner.solver COMMAND retarget_planner_test)
   set_tests_properties(planner.solver PROPERTIES LABELS unit TIMEOUT 300)
+
+  add_executable(retarget_sto_test tests/switching_time_optimizer_test.cpp)
+  target_link_libraries(retarget_sto_test PRIVATE retarget_planner GTest::gtest_main)
+  add_test(NAME planner.switching_time_optimizer COMMAND retarget_sto_test)
+  set_tests_properties(planner.switching_time_optimizer PROPERTIES LABELS unit TIMEOUT 300)
+
+  add_executable(retarget_planner_cross_check_test tests/cross_check_test.cpp)
+  target_link_libraries(retarget_planner_cross_check_test PRIVATE retarget_planner GTest::gtest_main)
+  add_test(NAME planner.cross_check COMMAND retarget_planner_cross_check_test)
+  set_tests_properties(planner.cross_check PROPERTIES LABELS unit TIMEOUT 300)
+endif()
+
+# Figures of docs/REPRODUCTION.md (bisection of the structure changes, both methods).
+add_executable(retarget_reproduce_paper bench/reproduce_paper.cpp)
+target_link_libraries(retarget_reproduce_paper PRIVATE retarget_planner CLI11::CLI11)
+
+if(RETARGET_BENCHMARKS)
+  # Convergence and speed, cold and warm (a bench program printing figures, not a test).
+  add_executable(retarget_bench_planner bench/planner_bench.cpp)
+  target_link_libraries(retarget_bench_planner PRIVATE retarget_planner CLI11::CLI11)
 endif()
 
 if(NOT RETARGET_UNIT_ONLY AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node/CMakeLists.txt)
