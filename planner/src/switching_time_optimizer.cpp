@@ -1062,18 +1062,33 @@ SwitchingSignCheck CheckSwitchingSigns(const SwitchingTimeProblem& problem, cons
             schedule.u2.switch_times.data(), static_cast<int>(schedule.u2.switch_times.size()),
             schedule.final_time, 0, events, arcs);
   const double tf = schedule.final_time;
+  // Pieces: the arcs cut at the sample times. A piece end that is a switch of control i is
+  // not a sample for i (H_ui = 0 there by the KKT conditions; its sign is round-off).
   std::vector<Arc> pieces;
-  for (const Arc& arc : arcs) {
+  std::vector<std::array<bool, 2>> start_is_switch, end_is_switch;
+  for (size_t a = 0; a < arcs.size(); ++a) {
+    const Arc& arc = arcs[a];
+    std::array<bool, 2> at_start{false, false}, at_end{false, false};
+    for (const ArcBoundary& e : events) {
+      if (e.time == arc.start && arc.start > 0.0) at_start[e.control] = true;
+      if (e.time == arc.end && arc.end < tf) at_end[e.control] = true;
+    }
     double start = arc.start;
+    std::array<bool, 2> first_flags = at_start;
     const int first = static_cast<int>(std::ceil(arc.start / tf * (samples - 1)));
     for (int k = std::max(first, 0); k < samples; ++k) {
       const double t = tf * k / (samples - 1);
       if (t <= start) continue;
       if (t >= arc.end) break;
       pieces.push_back(Arc{start, t, arc.u});
+      start_is_switch.push_back(first_flags);
+      end_is_switch.push_back({false, false});
+      first_flags = {false, false};
       start = t;
     }
     pieces.push_back(Arc{start, arc.end, arc.u});
+    start_is_switch.push_back(first_flags);
+    end_is_switch.push_back(at_end);
   }
   const size_t n = pieces.size();
   std::vector<core::StateJacobian> transitions(n);
@@ -1138,8 +1153,9 @@ SwitchingSignCheck CheckSwitchingSigns(const SwitchingTimeProblem& problem, cons
     if (!(scale > 0.0)) continue;
     for (size_t k = 0; k < n; ++k) {
       if (pieces[k].end <= pieces[k].start) continue;  // zero-length piece at a coincident switch
-      for (const auto& [value, time] : {std::pair{pieces[k].u(i) * switching_start[k](i) / scale, pieces[k].start},
-                                         std::pair{pieces[k].u(i) * switching_end[k](i) / scale, pieces[k].end}}) {
+      const double start_value = start_is_switch[k][i] ? -kInf : pieces[k].u(i) * switching_start[k](i) / scale;
+      const double end_value = end_is_switch[k][i] ? -kInf : pieces[k].u(i) * switching_end[k](i) / scale;
+      for (const auto& [value, time] : {std::pair{start_value, pieces[k].start}, std::pair{end_value, pieces[k].end}}) {
         if (value > out.violation) {
           out.violation = value;
           out.control = i;

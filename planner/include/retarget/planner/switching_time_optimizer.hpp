@@ -215,7 +215,8 @@ std::string_view SwitchingTimeStatusName(SwitchingTimeStatus status);
 struct SwitchingSignCheck {
   bool computed = false;  ///< false until CheckSwitchingSigns ran
   /// max over sample times and driven controls of u_i(t) H_ui(t) / max_t |H_ui(t)|:
-  /// <= ~0 when (18) holds, > 0 when it is violated somewhere.
+  /// <= ~0 when (18) holds, > 0 when it is violated somewhere. The switches of u_i are not
+  /// samples for u_i (H_ui vanishes there by the KKT conditions).
   double violation = 0.0;
   int control = -1;        ///< control of the worst sample: 0 for u1, 1 for u2
   double time = 0.0;       ///< time of the worst sample, time unit
@@ -302,8 +303,10 @@ struct StructureSearchOptions {
   /// (a new switch pair) and solve again, up to this many times. 0 disables the check.
   int max_refinements = 4;
   /// Sign violation (see SwitchingSignCheck::violation) above which the best candidate is
-  /// refined. Numerical noise near the switches is ~1e-8.
-  double sign_violation_tolerance = 1e-6;
+  /// refined. With the switches themselves excluded from the samples the noise is ~2e-11
+  /// (models C and D, Psi = 1..180 deg); near a change of structure a genuinely missing pair
+  /// shows up first as a small violation, so the threshold sits just above the noise.
+  double sign_violation_tolerance = 1e-9;
   /// Samples of the sign check (uniform in time, plus both ends of every arc). A missing
   /// switch pair is born as a sign change of H_ui over an interval that is narrow near a
   /// change of structure; denser sampling sees it earlier, at linear cost (~1 ms per 256).
