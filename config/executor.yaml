@@ -19,6 +19,8 @@ completion:
 # telemetry in wall time (20 Hz at real-time factor 1 gives 0.05 s periods), so lost
 # telemetry is reported within three periods.
 telemetry_timeout_s: 0.125
+# A schedule for a vehicle whose telemetry has not been seen yet waits this long (wall s).
+first_telemetry_timeout_s: 5.0
 # Abort when a re-plan is not answered within this time.
 replan_timeout_s: 5.0
 # RK4 step of the predicted trajectory.

@@ -49,6 +49,7 @@ bool ExecutorOptions::IsValid(std::string* error) const {
   if (!Positive(telemetry_timeout_s)) return fail("telemetry_timeout_s must be > 0");
   if (!Positive(replan_timeout_s)) return fail("replan_timeout_s must be > 0");
   if (!Positive(prediction_step)) return fail("prediction_step must be > 0");
+  if (!Positive(first_telemetry_timeout_s)) return fail("first_telemetry_timeout_s must be > 0");
   return true;
 }
 
@@ -139,10 +140,15 @@ Outputs Executor::Start(VehicleTrack& track, const Schedule& schedule, double wa
   e.target = schedule.target;
   e.planned_time = schedule.final_time;
   e.last_telemetry_wall = wall_time;
-  track.execution = e;
   if (!track.latest) {
-    return Abort(id, track, "no telemetry from vehicle " + id + ": is plant_sim running on this domain?");
+    // The plant may not be discovered yet: hold the schedule until its first telemetry.
+    e.awaiting_telemetry = schedule;
+    e.awaiting_since_wall = wall_time;
+    track.execution = e;
+    out.statuses.push_back(MakeStatus(id, e, RequestState::kExecuting, "waiting for the first telemetry of " + id));
+    return out;
   }
+  track.execution = e;
   const TelemetrySample& now = *track.latest;
   double t0 = schedule.plan_start_sim_time;
   if (t0 < 0) {
@@ -275,6 +281,11 @@ Outputs Executor::OnTelemetry(const TelemetrySample& sample, double wall_time) {
   track.latest_wall = wall_time;
   if (!track.execution) return {};
   Execution& e = *track.execution;
+  if (e.awaiting_telemetry) {
+    const Schedule schedule = *e.awaiting_telemetry;
+    track.execution.reset();
+    return Start(track, schedule, wall_time);
+  }
   e.last_telemetry_wall = wall_time;
   e.last_pointing_error = core::PointingError(e.target, sample.state);
   if (e.pending_replan || sample.sim_time < e.predicted_time) return {};
@@ -323,6 +334,14 @@ Outputs Executor::Tick(double wall_time) {
   for (auto& [id, track] : tracks_) {
     if (!track.execution) continue;
     Execution& e = *track.execution;
+    if (e.awaiting_telemetry) {
+      if (wall_time - e.awaiting_since_wall > options_.first_telemetry_timeout_s) {
+        out.Append(Abort(id, track, "no telemetry from vehicle " + id + " within " +
+                                        Fmt(options_.first_telemetry_timeout_s, 3) +
+                                        " s: is plant_sim running on this domain?"));
+      }
+      continue;
+    }
     const double silent = wall_time - e.last_telemetry_wall;
     if (silent > options_.telemetry_timeout_s) {
       out.Append(Abort(id, track, "telemetry lost: no sample for " + Fmt(silent, 3) + " s (limit " +

@@ -136,6 +136,20 @@ TEST(Executor, ReplanFromMeasuredStateIsExecutedAtItsStartTime) {
   EXPECT_NE(out.statuses[0].reason.find("re-plan 1"), std::string::npos);
 }
 
+TEST(Executor, ScheduleWaitingForFirstTelemetryStartsWhenItArrives) {
+  ExecutorOptions o = Options();
+  o.first_telemetry_timeout_s = 0.2;
+  Executor ex({{"sc-a", ModelA()}}, o);
+  EXPECT_TRUE(ex.OnSchedule(BangBangA(4, 1.0), 0.0).commands.empty());
+  FakePlant plant;
+  Outputs started = ex.OnTelemetry(plant.Step(0.01), 0.5);
+  ASSERT_EQ(started.commands.size(), 1u);
+  EXPECT_NEAR(started.commands[0].segments.front().start_time, 0.01 + 0.05, 1e-15);
+  // Started: the first-telemetry deadline (0.2 s after the schedule) no longer applies, and
+  // the telemetry is 20 ms old, within its 30 ms limit.
+  EXPECT_TRUE(ex.Tick(0.52).statuses.empty());
+}
+
 TEST(Executor, TelemetryLossAbortsWithHold) {
   Executor ex({{"sc-a", ModelA()}}, Options());
   FakePlant plant;
@@ -154,10 +168,18 @@ TEST(Executor, TelemetryLossAbortsWithHold) {
 
 TEST(Executor, PlantRefusalAndNoTelemetryAbortWithReasons) {
   Executor ex({{"sc-a", ModelA()}}, Options());
+  // Without telemetry the schedule waits (the plant may not be discovered yet) ...
   Outputs none = ex.OnSchedule(BangBangA(1, 1.0), 0.0);
   ASSERT_EQ(none.statuses.size(), 1u);
-  EXPECT_EQ(none.statuses[0].state, RequestState::kAborted);
-  EXPECT_NE(none.statuses[0].reason.find("no telemetry"), std::string::npos);
+  EXPECT_EQ(none.statuses[0].state, RequestState::kExecuting);
+  EXPECT_TRUE(none.commands.empty());
+  EXPECT_TRUE(ex.Tick(4.9).statuses.empty());
+  // ... and is aborted when none arrives in time.
+  Outputs late = ex.Tick(5.1);
+  ASSERT_EQ(late.statuses.size(), 1u);
+  EXPECT_EQ(late.statuses[0].state, RequestState::kAborted);
+  EXPECT_NE(late.statuses[0].reason.find("no telemetry from vehicle sc-a within 5 s"), std::string::npos)
+      << late.statuses[0].reason;
   FakePlant plant;
   ex.OnTelemetry(plant.Step(0.01), 0.0);
   Outputs out = ex.OnSchedule(BangBangA(2, 1.0), 0.0);

@@ -437,7 +437,17 @@ CommandOutcome VehicleSimulator::ApplyCommand(std::uint64_t command_id,
   const double first_start = segments.front().start_time;
   const double last_end = segments.back().end_time;
   const std::size_t count = segments.size();
-  s.pending = std::move(segments);
+  // What was commanded before the new command's first start still applies (truncated
+  // there), so a re-plan takes over seamlessly at its start time; the rest is replaced.
+  std::vector<Segment> kept;
+  for (const Segment& old : s.pending) {
+    if (old.start_time >= first_start) break;
+    Segment truncated = old;
+    truncated.end_time = std::min(old.end_time, first_start);
+    kept.push_back(truncated);
+  }
+  kept.insert(kept.end(), segments.begin(), segments.end());
+  s.pending = std::move(kept);
   s.active_command_id = command_id;
   s.restart_needed = true;  // the torque from now on may differ from what CVODE integrated
   s.SelectControl();

@@ -195,18 +195,22 @@ TEST(VehicleSimulatorTest, GapsBetweenSegmentsGetZeroTorque) {
   EXPECT_EQ(sim.statistics().stops, 5);  // 0.5, 1.5, 2.0, 3.0 (abutting), 3.25
 }
 
-// A new command replaces the rest of the segment being applied.
-TEST(VehicleSimulatorTest, NewCommandReplacesTheRestOfTheActiveSegment) {
+// A new command takes over at its first start time: what was commanded before still
+// applies up to it (a re-plan hands over seamlessly); everything after is replaced.
+TEST(VehicleSimulatorTest, NewCommandTakesOverAtItsStartTime) {
   VehicleSimulator sim("a", PaperVehicle(core::Model::A), core::State::Zero());
   ASSERT_TRUE(sim.ApplyCommand(1, {{0.0, 10.0, 1.0, 0.0}}).accepted());
-  sim.AdvanceTo(2.0);  // rate 1, angle 1
+  sim.AdvanceTo(2.0);  // acceleration 0.5 (inertia 2): rate 1, angle 1
   ASSERT_TRUE(sim.ApplyCommand(2, {{2.5, 3.5, -1.0, 0.0}}).accepted());
-  EXPECT_EQ(sim.applied_control(), core::Control::Zero());  // zero until 2.5
+  EXPECT_EQ(sim.applied_control(), core::Control(1.0, 0.0));  // command 1 still applies until 2.5
   EXPECT_EQ(sim.active_command_id(), 2u);
+  ASSERT_EQ(sim.pending_segments().size(), 2u);
+  EXPECT_EQ(sim.pending_segments()[0].end_time, 2.5);  // command 1 truncated at the handover
   sim.AdvanceTo(6.0);
-  EXPECT_NEAR(sim.state()(1), 0.5, 1e-10);
-  // 1 + 1 * 0.5 (coast) + (1 * 1 - 0.25) (seg) + 0.5 * 2.5 (coast)
-  EXPECT_NEAR(sim.state()(0), 1.0 + 0.5 + 0.75 + 1.25, 1e-10);
+  // 2 -> 2.5 at +0.5: rate 1.25; 2.5 -> 3.5 at -0.5: rate 0.75; then coasting.
+  EXPECT_NEAR(sim.state()(1), 0.75, 1e-10);
+  // 1 + (1 * 0.5 + 0.25 * 0.25) + (1.25 * 1 - 0.25) + 0.75 * 2.5
+  EXPECT_NEAR(sim.state()(0), 1.0 + 0.5625 + 1.0 + 1.875, 1e-10);
 }
 
 TEST(VehicleSimulatorTest, HoldCancelsPendingSegmentsAndZeroesTheTorqueNow) {

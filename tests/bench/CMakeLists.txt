@@ -12,3 +12,14 @@ target_link_libraries(retarget_dds_roundtrip PUBLIC retarget_dds PRIVATE retarge
 add_executable(retarget_bench_dds_roundtrip dds_roundtrip_bench.cpp)
 target_link_libraries(retarget_bench_dds_roundtrip PRIVATE
   retarget_dds_roundtrip retarget_test_support CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+# retarget_bench_e2e_latency (program): the latency a user sees (issue 4) beside the bare
+# DDS round trip, in one run. Starts planner and plant_sim as children.
+#   Run:  <build>/tests/bench/retarget_bench_e2e_latency [--requests 200] [--commands 200]
+add_executable(retarget_bench_e2e_latency e2e_latency_bench.cpp)
+target_link_libraries(retarget_bench_e2e_latency PRIVATE
+  retarget_dds_roundtrip retarget_test_support retarget_dds CLI11::CLI11)
+target_compile_definitions(retarget_bench_e2e_latency PRIVATE
+  RETARGET_PROCESS_PLANNER="$<TARGET_FILE:planner>"
+  RETARGET_PROCESS_PLANT_SIM="$<TARGET_FILE:plant_sim>")
+add_dependencies(retarget_bench_e2e_latency planner plant_sim)

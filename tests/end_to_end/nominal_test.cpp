@@ -19,9 +19,11 @@ TEST(EndToEnd, NominalRetargetOfEachModelCompletesOnTheMinimumTime) {
     ASSERT_TRUE(h.schedule) << vehicle;
     EXPECT_TRUE(h.schedule->optimal());
     EXPECT_NEAR(h.schedule->final_time(), final_status->planned_time(), 1e-12);
-    // The lifecycle went through received, planned, executing, completed in that order.
+    // The lifecycle (planner's and executor's reports; the plant also reports each command
+    // it accepts) went through received, planned, executing, completed in that order.
     std::vector<msg::RetargetState> seen;
     for (const auto& s : h.statuses) {
+      if (s.source() == "plant_sim") continue;
       if (seen.empty() || seen.back() != s.state()) seen.push_back(s.state());
     }
     const std::vector<msg::RetargetState> expected = {msg::RetargetState::RECEIVED, msg::RetargetState::PLANNED,

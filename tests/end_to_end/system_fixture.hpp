@@ -59,7 +59,9 @@ class System {
     if (edit) edit(config_dir_);
     dds::ParticipantOptions options;
     options.domain_id = domain_;
-    options.profiles_file = dds::ProfilesFileIn(config_dir_);
+    // The test's own participant loads the source tree's profiles (identical to the copy):
+    // Fast DDS refuses a second file defining the same transport id in one process.
+    options.profiles_file = dds::ProfilesFileIn(RETARGET_TEST_CONFIG_DIR);
     options.name = "e2e-test";
     participant_ = std::make_unique<dds::Participant>(options);
     requests_ = std::make_unique<dds::Writer<msg::RetargetRequest>>(*participant_);
@@ -88,6 +90,9 @@ class System {
     StartPlanner();
     executor_ = Start("executor", RETARGET_PROCESS_EXECUTOR);
     EXPECT_TRUE(requests_->WaitForReaders(2, std::chrono::seconds(10)));  // planner and executor
+    for (const char* vehicle : {"sc-a", "sc-b", "sc-c", "sc-d"}) {
+      EXPECT_TRUE(WaitTelemetry(vehicle, -1.0, std::chrono::seconds(10))) << "no telemetry from " << vehicle;
+    }
   }
 
   int domain() const { return domain_; }

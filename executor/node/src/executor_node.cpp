@@ -54,6 +54,7 @@ NodeOptions LoadNodeOptions(const config::Settings& s) {
   e.settle_time = s.GetDouble("completion.settle_time", e.settle_time);
   e.telemetry_timeout_s = s.GetDouble("telemetry_timeout_s", e.telemetry_timeout_s);
   e.replan_timeout_s = s.GetDouble("replan_timeout_s", e.replan_timeout_s);
+  e.first_telemetry_timeout_s = s.GetDouble("first_telemetry_timeout_s", e.first_telemetry_timeout_s);
   e.prediction_step = s.GetDouble("prediction_step", e.prediction_step);
   o.loop_period_s = s.GetDoubleInRange("loop_period_s", o.loop_period_s, 1e-4, 1.0);
   std::string error;

@@ -111,6 +111,9 @@ struct ExecutorOptions {
   double telemetry_timeout_s = 0.1;
   /// Wall seconds to wait for a re-plan before aborting.
   double replan_timeout_s = 5.0;
+  /// Wall seconds a schedule may wait for the vehicle's first telemetry (a plant that has
+  /// just started, not yet discovered) before the request is aborted.
+  double first_telemetry_timeout_s = 5.0;
   /// RK4 step of the predicted trajectory, time unit (core::Propagate).
   double prediction_step = 1e-3;
 
@@ -171,6 +174,8 @@ class Executor {
     double pending_since_wall = 0.0;
     double last_telemetry_wall = 0.0;
     double last_pointing_error = 0.0;
+    std::optional<Schedule> awaiting_telemetry;  // schedule held until the vehicle's first telemetry
+    double awaiting_since_wall = 0.0;
   };
   struct VehicleTrack {
     core::Vehicle vehicle;

@@ -142,9 +142,10 @@ class VehicleSimulator {
   VehicleSimulator(const VehicleSimulator&) = delete;
   VehicleSimulator& operator=(const VehicleSimulator&) = delete;
 
-  /// Replaces every pending segment, including the rest of the one being applied, by
-  /// `segments` (simulation time, ascending; gaps get zero torque, as does the time from
-  /// now to the first start and everything after the last end). Refuses, changing nothing,
+  /// Replaces the pending segments from the first new segment's start time on by
+  /// `segments` (simulation time, ascending): what was commanded before that start still
+  /// applies, truncated there, so a re-plan takes over exactly at its start time. Gaps and
+  /// everything after the last end get zero torque (Hold() stops at once). Refuses, changing nothing,
   /// when: there are no segments or more than the limit; any value is NaN or infinite;
   /// |u1| or |u2| > 1; end_time <= start_time; a segment starts before the previous one
   /// ends; the first starts before time(); the last ends beyond time() + max_horizon.
