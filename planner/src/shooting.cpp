@@ -271,10 +271,42 @@ bool StructuredShooting::Evaluate(const Eigen::VectorXd& p, Eigen::VectorXd* r) 
   for (std::size_t k = 0; k < traj.switching_at_switch.size(); ++k) {
     (*r)(boundary + k) = traj.switching_at_switch[k];
   }
+  for (const auto& [a, b] : pairs_) {
+    const double sa = traj.switching_at_switch[a], sb = traj.switching_at_switch[b];
+    double gap = p(n_costates_ + b) - p(n_costates_ + a);
+    const double floor = 1e-12 * FinalTimeOf(p);
+    if (std::abs(gap) < floor) gap = gap < 0.0 ? -floor : floor;
+    (*r)(boundary + a) = 0.5 * (sa + sb);
+    (*r)(boundary + b) = (sb - sa) / gap * FinalTimeOf(p);
+  }
   if (!r->allFinite()) return false;
   last_ = traj;
   last_p_ = p;
   return true;
+}
+
+void StructuredShooting::DesingularisePairs(const std::vector<double>& switch_times,
+                                            double final_time, double fraction) {
+  pairs_.clear();
+  std::vector<bool> used(switch_times.size(), false);
+  for (std::size_t a = 0; a < switch_times.size(); ++a) {
+    if (used[a]) continue;
+    // The nearest later switch of the same control.
+    int best = -1;
+    double gap = fraction * final_time;
+    for (std::size_t b = 0; b < switch_times.size(); ++b) {
+      if (b == a || used[b] || structure_.switch_controls[b] != structure_.switch_controls[a]) continue;
+      const double d = switch_times[b] - switch_times[a];
+      if (d >= 0.0 && d < gap) {
+        gap = d;
+        best = static_cast<int>(b);
+      }
+    }
+    if (best >= 0) {
+      pairs_.push_back({static_cast<int>(a), best});
+      used[a] = used[best] = true;
+    }
+  }
 }
 
 bool StructuredShooting::Jacobian(const Eigen::VectorXd& p, const Eigen::VectorXd& r,

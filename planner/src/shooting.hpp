@@ -130,9 +130,16 @@ class StructuredShooting : public ResidualFunction {
   std::vector<double> SwitchTimesOf(const Eigen::VectorXd& p) const;
   bool Evaluate(const Eigen::VectorXd& p, Eigen::VectorXd* r) override;
   bool Jacobian(const Eigen::VectorXd& p, const Eigen::VectorXd& r, Eigen::MatrixXd* J) override;
+  /// Rewrites the equations of close pairs of switches of one control (closer than
+  /// `fraction` t_f in `switch_times`): H(tau_a) = H(tau_b) = 0 becomes their mean and their
+  /// divided difference, which stays well conditioned as the pair shrinks (at the birth of a
+  /// pair from a tangential zero both equations tend to the same one).
+  void DesingularisePairs(const std::vector<double>& switch_times, double final_time,
+                          double fraction = 0.1);
 
  private:
   bool Integrate(const Eigen::VectorXd& p, ScheduledTrajectory* traj);
+  std::vector<std::pair<int, int>> pairs_;  // indices (a, b) into the switches
   ShootingProblem problem_;
   SwitchStructure structure_;
   double tolerance_;

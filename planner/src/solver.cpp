@@ -3,6 +3,8 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <utility>
 
@@ -126,17 +128,53 @@ bool SolveStructuredAt(const ShootingProblem& problem, Costate lambda0, double f
     }
     tried.push_back(structure);
     StructuredShooting F(problem, structure, tolerance, counters);
+    F.DesingularisePairs(switch_times, final_time);
     NewtonOptions newton;
     newton.max_iterations = settings.max_newton_iterations;
     newton.residual_tolerance = residual_target;
     if (round == 0) newton.initial_jacobian = initial_jacobian;
     const SolveOutcome solved =
         SolveNewton(F, F.Pack(lambda0, switch_times, final_time), newton, deadline, counters);
+    if (std::getenv("RETARGET_PLANNER_DEBUG")) {
+      std::fprintf(stderr, "[structured] round %d tol %.0e: %s residual %.3g, t_f %.9g, switches", round,
+                   tolerance, solved.converged ? "converged" : "failed",
+                   solved.r.size() ? solved.r.cwiseAbs().maxCoeff() : -1.0, F.FinalTimeOf(solved.p));
+      const std::vector<double> times = F.SwitchTimesOf(solved.p);
+      for (std::size_t k = 0; k < times.size(); ++k) {
+        std::fprintf(stderr, " u%d@%.9g", structure.switch_controls[k] + 1, times[k]);
+      }
+      std::fprintf(stderr, "\n");
+    }
     // A Newton that stalls at the integration's noise floor, below the acceptable residual,
     // has converged as far as this tolerance allows.
     const bool close_enough = solved.r.size() && solved.p.allFinite() &&
                               solved.r.cwiseAbs().maxCoeff() <= residual_acceptable;
     if (!solved.converged && !close_enough) {
+      // A pair of switches of one control collapsing onto each other (the solution sits at
+      // the birth of the pair): drop the pair and solve without it.
+      const std::vector<double> times = F.SwitchTimesOf(solved.p);
+      int drop_a = -1, drop_b = -1;
+      double closest = 1e-3 * F.FinalTimeOf(solved.p);
+      for (std::size_t a = 0; a < times.size(); ++a) {
+        for (std::size_t b = a + 1; b < times.size(); ++b) {
+          if (structure.switch_controls[a] == structure.switch_controls[b] &&
+              std::abs(times[b] - times[a]) < closest) {
+            closest = std::abs(times[b] - times[a]);
+            drop_a = static_cast<int>(a);
+            drop_b = static_cast<int>(b);
+          }
+        }
+      }
+      if (drop_a >= 0) {
+        lambda0 = F.CostateOf(solved.p);
+        final_time = F.FinalTimeOf(solved.p);
+        switch_times = times;
+        switch_times.erase(switch_times.begin() + drop_b);
+        switch_times.erase(switch_times.begin() + drop_a);
+        structure.switch_controls.erase(structure.switch_controls.begin() + drop_b);
+        structure.switch_controls.erase(structure.switch_controls.begin() + drop_a);
+        continue;
+      }
       *why = "structure-fixed Newton: " + solved.failure;
       return false;
     }
