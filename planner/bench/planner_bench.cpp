@@ -156,7 +156,18 @@ std::string DistanceText(double d) {
 
 }  // namespace
 
+int Run(int argc, char** argv);
+
 int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "retarget_bench_planner: %s\n", e.what());
+    return 1;
+  }
+}
+
+int Run(int argc, char** argv) {
   CLI::App app{"Convergence and speed of the minimum-time pointing planner (issue 3 benchmark)"};
   bool quick = false;
   std::string models_text = "A,B,C,D";

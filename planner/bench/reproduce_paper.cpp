@@ -12,9 +12,10 @@
 //      1e-6 t_f), and the number of u2 switches;
 //   4. C at 57.3 deg: H_u1 between u1's second and third switches and dH_u1/dt at them
 //      (the paper's Figs. 7-8: "not singular");
-//   5. C against D and against B over the grid.
+//   5. C against D and against B over the grid;
+//   6. the signs of the joint angles along the trajectories (shoulder negative, elbow positive).
 //
-//   retarget_reproduce_paper [--grid-deg 1] [--tolerance-deg 1e-4] [--no-sto] [--models C,D]
+//   retarget_reproduce_paper [--grid-deg 1] [--tolerance-deg 1e-4] [--no-sto | --no-planner] [--models C,D] [--distance R]
 #include "retarget/planner/planner.hpp"
 #include "retarget/planner/switching_time_optimizer.hpp"
 
@@ -36,7 +37,7 @@ namespace core = retarget::core;
 namespace planner = retarget::planner;
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kDistance = 100.0;
+double kDistance = 100.0;  // the paper's R; --distance changes it
 
 enum class Method { kPlanner, kSto };
 
@@ -50,6 +51,9 @@ struct Outcome {
   int s1 = 0, s2 = 0;  // initial signs
   std::vector<double> u1, u2;  // switch times
   double runner_up_gap = std::nan("");  // STO only
+  // Extremes of the joint angles over the samples with t > 0 (the paper's "the elbow
+  // rotation is always positive and the shoulder rotation always negative").
+  double x1_min = 0.0, x1_max = 0.0, x3_min = 0.0, x3_max = 0.0;
 
   int n1() const { return static_cast<int>(u1.size()); }
   int n2() const { return static_cast<int>(u2.size()); }
@@ -73,6 +77,15 @@ Outcome Solve(Method method, Model model, double psi_deg) {
     out.s2 = s.u2_initial > 0 ? 1 : (s.u2_initial < 0 ? -1 : 0);
     out.u1 = s.u1_switch_times;
     out.u2 = s.u2_switch_times;
+    bool first = true;
+    for (const planner::TrajectorySample& x : s.trajectory) {
+      if (x.time <= 0.0) continue;
+      out.x1_min = first ? x.state(0) : std::min(out.x1_min, x.state(0));
+      out.x1_max = first ? x.state(0) : std::max(out.x1_max, x.state(0));
+      out.x3_min = first ? x.state(2) : std::min(out.x3_min, x.state(2));
+      out.x3_max = first ? x.state(2) : std::max(out.x3_max, x.state(2));
+      first = false;
+    }
     if (!out.ok) out.failure = std::string(planner::PlanStatusName(s.status)) + ": " + s.message;
     return out;
   }
@@ -88,6 +101,17 @@ Outcome Solve(Method method, Model model, double psi_deg) {
   out.u1 = r.best.schedule.u1.switch_times;
   out.u2 = r.best.schedule.u2.switch_times;
   out.runner_up_gap = r.runner_up_relative_gap;
+  std::vector<double> times;
+  for (int k = 1; k <= 200; ++k) times.push_back(k == 200 ? out.tf : out.tf * k / 200.0);
+  const std::vector<core::State> states = planner::SampleBangBang(vehicle, core::State::Zero(), r.best.schedule, times);
+  out.x1_min = out.x1_max = states.front()(0);
+  out.x3_min = out.x3_max = states.front()(2);
+  for (const core::State& x : states) {
+    out.x1_min = std::min(out.x1_min, x(0));
+    out.x1_max = std::max(out.x1_max, x(0));
+    out.x3_min = std::min(out.x3_min, x(2));
+    out.x3_max = std::max(out.x3_max, x(2));
+  }
   return out;
 }
 
@@ -157,7 +181,18 @@ struct Transition {
 
 }  // namespace
 
+int Run(int argc, char** argv);
+
 int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "retarget_reproduce_paper: %s\n", e.what());
+    return 1;
+  }
+}
+
+int Run(int argc, char** argv) {
   CLI::App app{"Recompute the paper's claims (docs/REPRODUCTION.md)"};
   double grid_deg = 1.0;
   double tolerance_deg = 1e-4;
@@ -166,11 +201,30 @@ int main(int argc, char** argv) {
   app.add_option("--grid-deg", grid_deg, "grid step of the sweep over Psi, deg")->check(CLI::Range(0.01, 30.0));
   app.add_option("--tolerance-deg", tolerance_deg, "width of the bisection brackets, deg")->check(CLI::Range(1e-8, 1.0));
   app.add_flag("--no-sto", no_sto, "skip the switching-time optimisation (planner only; much faster)");
+  bool no_planner = false;
+  app.add_flag("--no-planner", no_planner, "skip the planner (STO only; sections 4 and 5 still use the planner)");
   app.add_option("--models", models_text, "models to sweep (C and/or D)");
+  std::string distance_text = "100";
+  app.add_option("--distance", distance_text, "target distance R in units of L1 (> 1, or inf); the paper's is 100");
   CLI11_PARSE(app, argc, argv);
 
-  std::vector<Method> methods = {Method::kPlanner};
+  try {
+    kDistance = distance_text == "inf" ? std::numeric_limits<double>::infinity() : std::stod(distance_text);
+  } catch (const std::exception&) {
+    std::fprintf(stderr, "retarget_reproduce_paper: --distance: not a number: %s\n", distance_text.c_str());
+    return 2;
+  }
+  if (!(kDistance > 1.0)) {
+    std::fprintf(stderr, "retarget_reproduce_paper: --distance must be > 1 or inf, got %s\n", distance_text.c_str());
+    return 2;
+  }
+  std::vector<Method> methods;
+  if (!no_planner) methods.push_back(Method::kPlanner);
   if (!no_sto) methods.push_back(Method::kSto);
+  if (methods.empty()) {
+    std::fprintf(stderr, "retarget_reproduce_paper: --no-sto and --no-planner leave nothing to run\n");
+    return 2;
+  }
   std::vector<Model> models;
   {
     std::stringstream in(models_text);
@@ -233,6 +287,30 @@ int main(int argc, char** argv) {
         }
       }
       std::printf("  %s: %zu solves, %d failures\n", MethodName(method), grid.size(), failures);
+      // Signs of the joint angles along the trajectories.
+      {
+        double x1_max = -1e9, x3_min = 1e9;
+        double x1_max_at = 0.0, x3_min_at = 0.0;
+        for (size_t i = 0; i < grid.size(); ++i) {
+          if (!sweep[i].ok) continue;
+          if (sweep[i].x1_max > x1_max) {
+            x1_max = sweep[i].x1_max;
+            x1_max_at = grid[i];
+          }
+          if (sweep[i].x3_min < x3_min) {
+            x3_min = sweep[i].x3_min;
+            x3_min_at = grid[i];
+          }
+        }
+        std::printf("  %s: over all trajectories (t > 0): max shoulder angle x1 = %+.4e rad (at Psi %.1f), "
+                    "min elbow angle x3 = %+.4e rad (at Psi %.1f)\n",
+                    MethodName(method), x1_max, x1_max_at, x3_min, x3_min_at);
+        for (size_t k = grid.size() >= 2 ? grid.size() - 2 : 0; k < grid.size(); ++k) {
+          const Outcome& o = sweep[k];
+          std::printf("  %s: at Psi = %.1f deg: x1 in [%+.4f, %+.4f] rad, x3 in [%+.4f, %+.4f] rad (%s)\n",
+                      MethodName(method), grid[k], o.x1_min, o.x1_max, o.x3_min, o.x3_max, StructureText(o).c_str());
+        }
+      }
       // Regions of identical structure.
       std::printf("  %s structure regions (grid points):\n", MethodName(method));
       size_t start = 0;
@@ -248,44 +326,55 @@ int main(int argc, char** argv) {
       for (const Feature& feature : Features(model)) {
         for (size_t i = 1; i < grid.size(); ++i) {
           if (!sweep[i - 1].ok || !sweep[i].ok) continue;
-          const int v0 = feature.value(sweep[i - 1]), v1 = feature.value(sweep[i]);
-          if (v0 == v1) continue;
-          Transition t;
-          t.feature = feature.name;
-          double a = grid[i - 1], b = grid[i];
-          Outcome oa = sweep[i - 1], ob = sweep[i];
-          while (b - a > tolerance_deg) {
-            // The midpoint, or if the solve fails there (reported), a nearby point inside the bracket.
-            double mid = 0.5 * (a + b);
-            Outcome om = Solve(method, model, mid);
-            ++t.solves;
-            for (double shift : {0.1, -0.1, 0.2, -0.2, 0.3, -0.3}) {
-              if (om.ok) break;
-              std::printf("    FAILURE during bisection (%s, %s, Psi = %.6f deg): %s\n", MethodName(method),
-                          name.c_str(), mid, om.failure.c_str());
-              mid = 0.5 * (a + b) + shift * (b - a);
-              om = Solve(method, model, mid);
+          if (feature.value(sweep[i - 1]) == feature.value(sweep[i])) continue;
+          // Bisect the first change in [lo, grid[i]]; if the value found above it is not yet
+          // the grid point's, there is a further change (a narrow window): bisect again above.
+          double lo = grid[i - 1];
+          Outcome o_lo = sweep[i - 1];
+          for (int change = 0; change < 4 && feature.value(o_lo) != feature.value(sweep[i]); ++change) {
+            Transition t;
+            t.feature = feature.name;
+            const int v0 = feature.value(o_lo);
+            double a = lo, b = grid[i];
+            Outcome oa = o_lo, ob = sweep[i];
+            bool stuck = false;
+            while (b - a > tolerance_deg) {
+              // The midpoint, or if the solve fails there (reported), a nearby point inside the bracket.
+              double mid = 0.5 * (a + b);
+              Outcome om = Solve(method, model, mid);
               ++t.solves;
+              for (double shift : {0.1, -0.1, 0.2, -0.2, 0.3, -0.3}) {
+                if (om.ok) break;
+                std::printf("    FAILURE during bisection (%s, %s, Psi = %.6f deg): %s\n", MethodName(method),
+                            name.c_str(), mid, om.failure.c_str());
+                mid = 0.5 * (a + b) + shift * (b - a);
+                om = Solve(method, model, mid);
+                ++t.solves;
+              }
+              if (!om.ok) {
+                std::printf("    bisection stopped: no solve succeeded inside [%.6f, %.6f]\n", a, b);
+                stuck = true;
+                break;
+              }
+              if (feature.value(om) == v0) {
+                a = mid;
+                oa = om;
+              } else {
+                b = mid;
+                ob = om;
+              }
             }
-            if (!om.ok) {
-              std::printf("    bisection stopped: no solve succeeded inside [%.6f, %.6f]\n", a, b);
-              break;
-            }
-            if (feature.value(om) == v0) {
-              a = mid;
-              oa = om;
-            } else {
-              b = mid;
-              ob = om;
-            }
+            std::printf("    %-32s %-18s below %.5f deg, %-18s from %.5f deg  [%s | %s]", feature.name.c_str(),
+                        feature.text(v0).c_str(), a, feature.text(feature.value(ob)).c_str(), b,
+                        StructureText(oa).c_str(), StructureText(ob).c_str());
+            if (method == Method::kSto) std::printf(" runner-up gaps %.1e | %.1e", oa.runner_up_gap, ob.runner_up_gap);
+            std::printf("  (%d solves)\n", t.solves);
+            std::printf("      at %.5f: tf %.10f, %s\n      at %.5f: tf %.10f, %s\n", a, oa.tf,
+                        FractionsText(oa).c_str(), b, ob.tf, FractionsText(ob).c_str());
+            if (stuck) break;
+            lo = b;
+            o_lo = ob;
           }
-          std::printf("    %-32s %-18s below %.5f deg, %-18s from %.5f deg  [%s | %s]", feature.name.c_str(),
-                      feature.text(v0).c_str(), a, feature.text(feature.value(ob)).c_str(), b,
-                      StructureText(oa).c_str(), StructureText(ob).c_str());
-          if (method == Method::kSto) std::printf(" runner-up gaps %.1e | %.1e", oa.runner_up_gap, ob.runner_up_gap);
-          std::printf("  (%d solves)\n", t.solves);
-          std::printf("      at %.5f: tf %.10f, %s\n      at %.5f: tf %.10f, %s\n", a, oa.tf, FractionsText(oa).c_str(),
-                      b, ob.tf, FractionsText(ob).c_str());
         }
       }
       // 5. Against the other models.
