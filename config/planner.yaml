@@ -3,9 +3,9 @@
 
 # Solves that may run at once (requests for different vehicles).
 worker_threads: 2
-# Wall time to collect the schedules an earlier planner published before serving requests,
+# Wall time to collect the answers (schedules, executor reports) seen before serving requests,
 # so a restarted planner does not plan an answered request again.
-startup_settle_s: 0.5
+startup_settle_s: 1.0
 # A plan from the current state starts this long (simulation time) after the latest
 # telemetry: it must cover the telemetry's age, the solve and the schedule's transit.
 planning_lead_time: 0.3

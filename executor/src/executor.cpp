@@ -205,6 +205,7 @@ Outputs Executor::Continue(VehicleTrack& track, const Schedule& schedule, double
   e.command_end_time = command.segments.empty() ? t0 : command.segments.back().end_time;
   e.predicted_state = schedule.initial_state;
   e.predicted_time = t0;
+  e.anchored = false;
   out.commands.push_back(std::move(command));
   out.statuses.push_back(MakeStatus(id, e, RequestState::kExecuting,
                                     "executing re-plan " + std::to_string(e.replans) + ": t_f = " +
@@ -290,6 +291,16 @@ Outputs Executor::OnTelemetry(const TelemetrySample& sample, double wall_time) {
   e.last_pointing_error = core::PointingError(e.target, sample.state);
   if (e.pending_replan || sample.sim_time < e.predicted_time) return {};
 
+  if (!e.anchored) {
+    // The first sample of a plan re-bases the prediction on the measured state: a plan from
+    // the current state starts from a state predicted a lead time ahead, and the error of
+    // that prediction (model error over the lead) is not a reason to re-plan at once. The
+    // plan's own drift from here on is.
+    e.anchored = true;
+    e.predicted_state = sample.state;
+    e.predicted_time = sample.sim_time;
+    return {};
+  }
   // Follow the prediction up to this sample.
   e.predicted_state = core::Propagate(track.vehicle, e.predicted_state, e.predicted_time, sample.sim_time,
                                       e.segments, options_.prediction_step);

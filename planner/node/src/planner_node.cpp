@@ -88,6 +88,15 @@ PlannerNode::PlannerNode(dds::Participant& participant, config::Fleet fleet, Nod
         };
         return o;
       }()),
+      earlier_statuses_(participant, [this] {
+        // The executor's reports outlive a planner restart (its writer keeps them): a request
+        // it has executed, completed or aborted was answered.
+        dds::ReaderOptions<msg::RetargetStatus> o;
+        o.on_sample = [this](const msg::RetargetStatus& s) {
+          if (s.source() == "executor") service_.ObserveAnsweredRequest(s.vehicle_id(), s.request_id());
+        };
+        return o;
+      }()),
       schedules_(participant),
       status_(participant) {}
 

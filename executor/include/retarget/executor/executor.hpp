@@ -169,6 +169,7 @@ class Executor {
     double command_end_time = 0.0;       // end of the latest command's last segment
     core::State predicted_state = core::State::Zero();  // prediction at predicted_time
     double predicted_time = 0.0;
+    bool anchored = false;               // prediction re-based on the first sample of this plan
     std::uint32_t replans = 0;
     std::optional<std::uint64_t> pending_replan;  // re-plan id awaited
     double pending_since_wall = 0.0;

@@ -2,7 +2,8 @@
 //
 // Reads:  retarget/request (RetargetRequest), retarget/telemetry (Telemetry, for the current
 //         state), retarget/command (TorqueCommand, the torques a vehicle will apply next),
-//         retarget/schedule (TorqueSchedule, to know what was answered before a restart).
+//         retarget/schedule (TorqueSchedule) and retarget/status (RetargetStatus from the
+//         executor), durable, to know which requests were answered before a restart.
 // Writes: retarget/schedule (TorqueSchedule), retarget/status (RetargetStatus, source "planner":
 //         received, rejected, planned, plan_failed).
 //
@@ -26,7 +27,7 @@ namespace retarget::planner_node {
 /// Settings of the planner process (config/planner.yaml).
 struct NodeOptions {
   int worker_threads = 2;          ///< concurrent solves (requests for different vehicles)
-  double startup_settle_s = 0.5;   ///< wall time to collect earlier schedules before serving
+  double startup_settle_s = 1.0;   ///< wall time to collect earlier answers before serving
   ServiceOptions service;
   planner::PlannerOptions planner;
 };
@@ -54,6 +55,7 @@ class PlannerNode {
   dds::Reader<msg::Telemetry> telemetry_;
   dds::Reader<msg::TorqueCommand> commands_;
   dds::Reader<msg::TorqueSchedule> earlier_schedules_;
+  dds::Reader<msg::RetargetStatus> earlier_statuses_;
   dds::Writer<msg::TorqueSchedule> schedules_;
   dds::Writer<msg::RetargetStatus> status_;
   dds::BlockingQueue<Request> work_;

@@ -79,8 +79,8 @@ class PlannerService {
   void ObserveTelemetry(const std::string& vehicle_id, double sim_time, const core::State& state);
   /// Latest torque command sent to a vehicle (segments in simulation time; hold = none).
   void ObserveCommand(const std::string& vehicle_id, bool hold, std::vector<core::TorqueSegment> segments);
-  /// A schedule seen on the schedule topic (e.g. published before this planner restarted):
-  /// the request it answers counts as answered, so it is not planned again.
+  /// A request known to be answered already (its schedule, or an executor's report of it,
+  /// seen on the bus, e.g. from before this planner restarted): it is not planned again.
   void ObserveAnsweredRequest(const std::string& vehicle_id, std::uint64_t request_id);
 
   /// Validates and de-duplicates; never throws. `wall_time` is the receiver's wall clock.
