@@ -28,7 +28,7 @@ using Clock = std::chrono::steady_clock;
 using retarget::bench::LatencyStats;
 using retarget::bench::Summarize;
 namespace msg = retarget::msg;
-namespace dds = retarget::dds;
+namespace rdds = retarget::dds;  // Fast DDS declares a global ::dds
 
 void Print(const char* what, const LatencyStats& s) {
   std::printf("%-58s n=%4d  median %9.1f us  p99 %9.1f us  (min %.1f, max %.1f)\n", what, s.count, s.median_us,
@@ -47,9 +47,9 @@ retarget::test::ChildProcess Start(const std::string& name, const std::string& b
 }
 
 // Request -> schedule, minus solve time, for `count` requests from rest to varied targets.
-void MeasurePlanner(dds::Participant& participant, int count, LatencyStats* latency, LatencyStats* solve) {
-  dds::Writer<msg::RetargetRequest> requests(participant);
-  dds::ReaderOptions<msg::TorqueSchedule> options;
+void MeasurePlanner(rdds::Participant& participant, int count, LatencyStats* latency, LatencyStats* solve) {
+  rdds::Writer<msg::RetargetRequest> requests(participant);
+  rdds::ReaderOptions<msg::TorqueSchedule> options;
   std::mutex mutex;
   std::map<std::uint64_t, Clock::time_point> received;
   std::map<std::uint64_t, double> solve_ms;
@@ -60,7 +60,7 @@ void MeasurePlanner(dds::Participant& participant, int count, LatencyStats* late
     received[s.request_id()] = now;
     solve_ms[s.request_id()] = s.solve_time_ms();
   };
-  dds::Reader<msg::TorqueSchedule> schedules(participant, options);
+  rdds::Reader<msg::TorqueSchedule> schedules(participant, options);
   requests.WaitForReaders(1, std::chrono::seconds(20));
   schedules.WaitForWriters(1, std::chrono::seconds(20));
   std::vector<double> latencies, solves;
@@ -69,7 +69,7 @@ void MeasurePlanner(dds::Participant& participant, int count, LatencyStats* late
     msg::RetargetRequest r;
     r.vehicle_id(vehicles[i % 2]);
     r.request_id(static_cast<std::uint64_t>(i + 1));
-    r.stamp_s(dds::WallClockSeconds());
+    r.stamp_s(rdds::WallClockSeconds());
     r.target_angle_rad((10.0 + (i * 37) % 170) * 3.14159265358979323846 / 180.0);
     r.target_distance(100.0);
     r.initial_state(msg::InitialState::FROM_REST);
@@ -97,18 +97,18 @@ void MeasurePlanner(dds::Participant& participant, int count, LatencyStats* late
 }
 
 // Command -> first telemetry showing it as the active command.
-LatencyStats MeasurePlant(dds::Participant& participant, int count, std::uint64_t first_id) {
-  dds::Writer<msg::TorqueCommand> commands(participant);
+LatencyStats MeasurePlant(rdds::Participant& participant, int count, std::uint64_t first_id) {
+  rdds::Writer<msg::TorqueCommand> commands(participant);
   std::mutex mutex;
   std::map<std::uint64_t, Clock::time_point> first_seen;
-  dds::ReaderOptions<msg::Telemetry> options;
+  rdds::ReaderOptions<msg::Telemetry> options;
   options.vehicle_ids = {"sc-a"};
   options.on_sample = [&](const msg::Telemetry& t) {
     const auto now = Clock::now();
     std::lock_guard<std::mutex> lock(mutex);
     first_seen.emplace(t.active_command_id(), now);
   };
-  dds::Reader<msg::Telemetry> telemetry(participant, options);
+  rdds::Reader<msg::Telemetry> telemetry(participant, options);
   commands.WaitForReaders(1, std::chrono::seconds(20));
   telemetry.WaitForWriters(1, std::chrono::seconds(20));
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
@@ -117,7 +117,7 @@ LatencyStats MeasurePlant(dds::Participant& participant, int count, std::uint64_
     msg::TorqueCommand c;
     c.vehicle_id("sc-a");
     c.command_id(first_id + static_cast<std::uint64_t>(i));
-    c.stamp_s(dds::WallClockSeconds());
+    c.stamp_s(rdds::WallClockSeconds());
     c.hold(true);  // zero torque now: the vehicle stays at rest, the command is still applied
     const auto sent = Clock::now();
     commands.Write(c);
@@ -153,11 +153,11 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     const int domain = retarget::test::UniqueDomainId("e2e_latency_bench");
-    dds::ParticipantOptions po;
+    rdds::ParticipantOptions po;
     po.domain_id = domain;
     po.name = "latency-bench";
-    dds::Participant participant(po);
-    std::printf("end-to-end latency, DDS domain %d, shipped config (%s)\n", domain, dds::DefaultConfigDir().c_str());
+    rdds::Participant participant(po);
+    std::printf("end-to-end latency, DDS domain %d, shipped config (%s)\n", domain, rdds::DefaultConfigDir().c_str());
 
     LatencyStats planner_latency, solve;
     {
