@@ -1,0 +1,20 @@
+# retarget_cli_offline: `retarget plan` and `retarget sweep` (the planner library alone, no
+# DDS), linked into the `retarget` executable by tools/CMakeLists.txt.
+add_library(retarget_cli_offline
+  offline_commands.cpp
+  offline_common.cpp
+  plan_command.cpp
+  sweep_command.cpp
+)
+target_include_directories(retarget_cli_offline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(retarget_cli_offline
+  PUBLIC CLI11::CLI11 retarget_planner nlohmann_json::nlohmann_json)
+target_compile_definitions(retarget_cli_offline PRIVATE
+  RETARGET_PAPER_FIGURES_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/../plot/paper_figures.py")
+
+if(BUILD_TESTING)
+  add_executable(retarget_cli_offline_test offline_commands_test.cpp)
+  target_link_libraries(retarget_cli_offline_test PRIVATE retarget_cli_offline GTest::gtest_main)
+  add_test(NAME tools.offline COMMAND retarget_cli_offline_test)
+  set_tests_properties(tools.offline PROPERTIES LABELS unit TIMEOUT 120)
+endif()

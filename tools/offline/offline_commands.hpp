@@ -1,0 +1,20 @@
+// `retarget plan` and `retarget sweep`: the planner library (planner/) alone, no DDS.
+//
+//   retarget plan --model A|B|C|D --psi-deg X [--distance R] [--initial-state x1,x2,x3,x4] [--json]
+//   retarget sweep [--model A,B,C,D] --psi-deg FROM:TO:STEP [--distance R] [--csv FILE]
+//                  [--plot DIR] [--cold]
+//
+// plan solves one target (models A-D of minimum-time-pointing-two-link.md) and prints the
+// readable report, or with --json one JSON object on stdout; it exits 0 only when the plan is
+// optimal (every necessary condition verified), 2 when it is not, 1 for bad arguments.
+// sweep solves a range of target angles per model with a progress bar on stderr, prints the
+// table of t_f and switching times, writes it as CSV, and with --plot redraws the paper's
+// Figs. 3-10 as PNG (tools/plot/paper_figures.py run by Debian's /usr/bin/python3).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+/// Registers the `plan` and `sweep` subcommands on `app`. After parsing, `exit_code` holds
+/// the status of the subcommand that ran (0 success; 1 bad input; 2 a plan not optimal;
+/// 3 output or plotting failed).
+void AddOfflineCommands(CLI::App& app, int& exit_code);

@@ -1,0 +1,43 @@
+// Helpers shared by `retarget plan` and `retarget sweep`.
+#pragma once
+
+#include "retarget/planner/planner.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace retarget::tools::offline {
+
+/// Target distance from text: a number > 1 or "inf"/"infinity". Throws std::invalid_argument
+/// naming the text.
+double ParseDistance(const std::string& text);
+
+/// Comma-separated models ("A,B,C,D", case-insensitive). Throws std::invalid_argument naming
+/// the bad entry.
+std::vector<core::Model> ParseModels(const std::string& text);
+
+/// An angle range FROM:TO:STEP in degrees (STEP > 0, FROM <= TO, at most 100000 angles);
+/// the angles FROM, FROM + STEP, ... up to TO (TO itself included when it is on the grid
+/// to 1e-9). Throws std::invalid_argument saying what is wrong.
+std::vector<double> ParseAngleRange(const std::string& text);
+
+/// Four comma-separated finite numbers x1,x2,x3,x4 (rad, rad per time unit). Throws
+/// std::invalid_argument naming the bad entry.
+core::State ParseState(const std::string& text);
+
+/// The summary as one JSON object: status, message, model, psi_deg, distance (null for a
+/// pure direction), tf, u1_switch_times, u2_switch_times, u1_initial, u2_initial,
+/// final_state, initial_costate, boundary_residual, residuals, hamiltonian_max_abs,
+/// switching_sign_violation, points_at_target, segments, solve_time_ms, integrations, ...
+nlohmann::json SummaryToJson(const planner::PlanSummary& summary);
+
+/// Writes the summary's sampled trajectory as CSV: t, x1..x4, u1, u2, H_u1, H_u2 (ours:
+/// lambda^T g_i), their rates, the paper's H_u1, H_u2 of Eqs. (16)-(17) (ours times
+/// det M / T_max_i) and their rates, and H. Returns false if the file cannot be written.
+bool WriteTrajectoryCsv(const std::string& path, const planner::PlanningProblem& problem,
+                        const planner::PlanSummary& summary);
+
+}  // namespace retarget::tools::offline

@@ -1,0 +1,87 @@
+// retarget plan: solve one target with the planner library and report it.
+#include "offline_commands.hpp"
+#include "offline_common.hpp"
+
+#include "retarget/planner/planner.hpp"
+
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <string>
+
+namespace retarget::tools::offline {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct PlanArgs {
+  std::string model;
+  double psi_deg = 0.0;
+  std::string distance = "100";
+  std::string initial_state;
+  bool json = false;
+  bool mbc_first = false;
+  double max_time_ms = 2000.0;
+};
+
+int RunPlan(const PlanArgs& args) {
+  planner::PlanningProblem problem;
+  try {
+    problem.vehicle.model = core::ParseModel(args.model);
+    problem.target.distance = ParseDistance(args.distance);
+    if (!args.initial_state.empty()) problem.initial_state = ParseState(args.initial_state);
+  } catch (const std::exception& e) {
+    if (args.json) {
+      std::cout << nlohmann::json{{"status", "invalid_problem"}, {"optimal", false},
+                                  {"message", e.what()}}
+                       .dump()
+                << std::endl;
+    }
+    std::cerr << "retarget plan: " << e.what() << std::endl;
+    return 1;
+  }
+  problem.target.angle_rad = args.psi_deg * kPi / 180.0;
+  planner::PlannerOptions options;
+  options.minimizing_boundary_condition_first = args.mbc_first;
+  options.max_solve_time_ms = args.max_time_ms;
+  std::string error;
+  if (!options.IsValid(&error)) {
+    std::cerr << "retarget plan: " << error << std::endl;
+    return 1;
+  }
+  const planner::PlanSummary summary = planner::Solve(problem, options);
+  if (args.json) {
+    std::cout << SummaryToJson(summary).dump() << std::endl;
+  } else {
+    std::cout << summary.FullReport();
+  }
+  if (summary.status == planner::PlanStatus::kInvalidProblem) {
+    if (!args.json) std::cerr << "retarget plan: " << summary.message << std::endl;
+    return 1;
+  }
+  return summary.IsOptimal() ? 0 : 2;
+}
+
+}  // namespace
+
+void AddPlanCommand(CLI::App& app, int& exit_code) {
+  auto args = std::make_shared<PlanArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "plan", "Solve one minimum-time pointing problem offline (no DDS) and print the plan");
+  cmd->add_option("--model", args->model, "Pointing model A, B, C or D (paper Sec. II)")->required();
+  cmd->add_option("--psi-deg", args->psi_deg, "Target angle Psi in degrees (any sign and size)")
+      ->required();
+  cmd->add_option("--distance", args->distance,
+                  "Target distance R in units of L1 (> 1), or 'inf' for a direction")
+      ->capture_default_str();
+  cmd->add_option("--initial-state", args->initial_state,
+                  "Initial state x1,x2,x3,x4 (rad, rad per time unit); default rest");
+  cmd->add_flag("--json", args->json, "Print one JSON object on stdout instead of the report");
+  cmd->add_flag("--mbc-first", args->mbc_first,
+                "Run the minimizing-boundary-condition method (Sec. IV) first, as the paper does");
+  cmd->add_option("--max-time-ms", args->max_time_ms, "Wall-time budget of the solve, ms")
+      ->capture_default_str();
+  cmd->callback([args, &exit_code] { exit_code = RunPlan(*args); });
+}
+
+}  // namespace retarget::tools::offline
