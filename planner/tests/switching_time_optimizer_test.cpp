@@ -10,7 +10,6 @@
 
 #include <cmath>
 #include <limits>
-#include <regex>
 #include <string>
 
 namespace retarget::planner {
@@ -37,6 +36,22 @@ core::Target MakeTarget(double psi_deg, double distance) {
   return t;
 }
 
+// True when `text` contains the pieces of `pattern` separated by ".*", in this order: the
+// part of a regular expression these tests need (std::regex draws GCC 12 false-positive
+// warnings in sanitizer builds).
+bool MessageMatches(const std::string& text, const std::string& pattern) {
+  size_t from = 0, at = 0;
+  for (;;) {
+    const size_t cut = pattern.find(".*", from);
+    const std::string piece = pattern.substr(from, cut == std::string::npos ? std::string::npos : cut - from);
+    at = text.find(piece, at);
+    if (at == std::string::npos) return false;
+    at += piece.size();
+    if (cut == std::string::npos) return true;
+    from = cut + 2;
+  }
+}
+
 // Expects `statement` to throw std::invalid_argument whose message matches `pattern`.
 #define EXPECT_THROWS_MESSAGE(statement, pattern)                                         \
   do {                                                                                    \
@@ -44,7 +59,7 @@ core::Target MakeTarget(double psi_deg, double distance) {
       statement;                                                                          \
       ADD_FAILURE() << "no exception from: " #statement;                                 \
     } catch (const std::invalid_argument& e) {                                            \
-      EXPECT_TRUE(std::regex_search(std::string(e.what()), std::regex(pattern)))         \
+      EXPECT_TRUE(MessageMatches(e.what(), pattern))                                      \
           << "message '" << e.what() << "' does not match '" << pattern << "'";          \
     }                                                                                     \
   } while (0)
@@ -408,6 +423,12 @@ TEST(SwitchingSignCheck, FlagsAStructureThatMissesASwitchPairAndPassesTheOptimum
 // ------------------------------------------------------------------------------------------
 // Bad input
 
+TEST(MessageMatches, MatchesPiecesInOrderOnly) {  // the helper behind EXPECT_THROWS_MESSAGE
+  EXPECT_TRUE(MessageMatches("guess has 2 u1 and 1 u2", "guess has.*u1.*u2"));
+  EXPECT_FALSE(MessageMatches("guess has 2 u1 and 1 u2", "u2.*u1 and"));
+  EXPECT_FALSE(MessageMatches("torque_limit_1", "torque_limit_2"));
+}
+
 TEST(SwitchingTimeOptimizer, RejectsBadProblemsWithAMessage) {
   SwitchingTimeProblem good;
   good.vehicle = MakeVehicle(Model::C);
@@ -435,7 +456,7 @@ TEST(SwitchingTimeOptimizer, RejectsBadProblemsWithAMessage) {
   EXPECT_THROWS_MESSAGE(SolveSwitchingTimes(p, guess), "initial state x3 is not finite");
   p = good;
   p.structure.u1.initial_sign = 0;
-  EXPECT_THROWS_MESSAGE(SolveSwitchingTimes(p, guess), "u1 initial sign must be \\+1 or -1");
+  EXPECT_THROWS_MESSAGE(SolveSwitchingTimes(p, guess), "u1 initial sign must be +1 or -1");
   p = good;
   p.structure.u2.switch_count = -1;
   EXPECT_THROWS_MESSAGE(SolveSwitchingTimes(p, guess), "u2 switch count must be in");
@@ -481,7 +502,7 @@ TEST(SwitchingTimeOptimizer, RejectsBadGuessesAndOptionsWithAMessage) {
   StructureSearchOptions so;
   so.starts_per_structure = 0;
   EXPECT_THROWS_MESSAGE(SearchSwitchingStructures(p.vehicle, State::Zero(), p.target, so),
-                        "starts_per_structure must be in \\[1, 100\\]");
+                        "starts_per_structure must be in [1, 100]");
   so = StructureSearchOptions();
   so.structures = {BangBangStructure{{2, 1}, {1, 1}}};
   EXPECT_THROWS_MESSAGE(SearchSwitchingStructures(p.vehicle, State::Zero(), p.target, so), "malformed structure");
