@@ -627,7 +627,8 @@ std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o,
     // Models C and D: the extremals of the linearised problem, each with its own structure
     // (from rest one; with initial rates possibly two sign patterns, both tried).
     bool solved_here = false;
-    if (two_axis) {
+    // (With minimizing_boundary_condition_first the paper's method runs first instead.)
+    if (two_axis && !o.minimizing_boundary_condition_first) {
       for (const detail::Guess& linear : detail::LinearExtremalGuesses(P, turn)) {
         // From rest the linearised extremal alone; with initial rates also its variants
         // with a short extra first arc.
@@ -713,6 +714,7 @@ void FillSummary(const Frame& frame, const Verified& v, const PlannerOptions& o,
   const double sign = frame.sign;
   s->status = v.status;
   s->message = v.message;
+  s->method = e.origin;
   s->final_time = e.final_time;
   s->initial_costate = sign * e.initial_costate;
   s->final_costate = sign * e.trajectory.final_costate;
@@ -1149,7 +1151,7 @@ std::string PlanSummary::FullReport() const {
           << std::scientific << std::setprecision(2) << analytic_check_difference << "\n";
     }
     out << std::defaultfloat << "  " << iterations << " iterations, " << candidates_compared
-        << " verified candidate(s) compared\n";
+        << " verified candidate(s) compared; method: " << method << "\n";
   }
   return out.str();
 }

@@ -17,10 +17,30 @@
 // by the same shooting code as C and D. Models C and D are solved as the two-point
 // boundary-value problem of Sec. III: state and costate equations (5)-(8), (14); bang-bang
 // controls from the switching functions (16)-(18), switching times found by event location
-// on the dense output of an 8th-order Runge-Kutta integrator (DOP853); the
-// minimizing-boundary-condition method of Sec. IV (NLopt SLSQP, Eqs. (24)-(26), then with
-// (22)), and a Newton polish of the square shooting system. Several candidate extremals are
-// compared and the fastest verified one is returned.
+// on the dense output of an 8th-order Runge-Kutta integrator (DOP853). The search, in order:
+//   1. the extremal of the linearised problem (mass matrix frozen at x(0)) as a guess, with
+//      its own control structure, solved by Newton on the structure-fixed shooting system
+//      (unknowns: lambda(0), the switching times, t_f; equations: (11), (12), (22), H(0) = 0
+//      and H_ui = 0 at each switch), the structure repaired from the zeros of the switching
+//      functions until the controls agree with (18); if that fails, "states first, costates
+//      second" (the terminal conditions by the switching times alone, then lambda(0) from
+//      linear equations);
+//   2. Newton on the event-located shooting map from the linearised costates;
+//   3. the minimizing-boundary-condition method of Sec. IV (NLopt LD_SLSQP: min H(0)^2 s.t.
+//      (26), then s.t. (26) and (22)), its iterate polished by Newton (with
+//      PlannerOptions::minimizing_boundary_condition_first this runs first, as in the paper);
+//   4. continuation in Psi from a small turn (and, from a moving state, in the initial rates).
+// Every extremal found is polished at the final tolerance and verified (residuals, |H| along
+// the trajectory, signs of the switching functions, pointing at the target); the fastest
+// verified one is returned, and one far slower than the linearised estimate is refused.
+// Warm starts reuse the cache: a neighbouring target's solution, or, when the initial state
+// lies on a cached plan (re-planning), the costates of that plan at that point.
+//
+// Known limitations (measured, see the tests): within ~1e-4 deg of an angle where the control
+// structure changes (a pair of switches born from a tangential zero) a solve may fail with
+// not_converged; a cold re-plan from a state in the last arcs of an optimal trajectory (no
+// switch of some control left) may return a neighbouring extremal ~2e-5 slower (the cache
+// solves those exactly).
 //
 // Nothing here throws for a bad problem: Solve() reports PlanStatus::kInvalidProblem with a
 // message naming the bad field. Only the Planner constructor throws, for invalid options.
@@ -110,9 +130,9 @@ struct PlannerOptions {
   int max_mbc_iterations = 60;
   /// Maximum Newton iterations of the final polish (per candidate, per continuation step).
   int max_newton_iterations = 25;
-  /// Compare every candidate extremal (both turn directions, continuation and direct
-  /// starts) and return the fastest verified one. Off: return the first verified one
-  /// (faster, may be a slower extremal near a change of control structure).
+  /// Also try the turn the other way round (Psi - 2 pi) when the turn exceeds 150 deg or
+  /// the vehicle is moving, and return the fastest verified extremal. Off: only the
+  /// shorter turn (faster; from a moving state the longer turn can be the faster one).
   bool search_all_candidates = true;
   /// Wall-time budget of one Solve, ms; the search stops and reports not_converged when it
   /// is exceeded. <= 0 means no limit.
@@ -122,8 +142,10 @@ struct PlannerOptions {
   /// Reuse solved neighbours from the Planner's cache as initial guesses. A warm start is
   /// verified exactly like a cold one; it only changes where the search begins.
   bool use_warm_start = true;
-  /// Targets within this angle (rad) of a cached solution of the same vehicle and initial
-  /// state are tried from the cached costates before a cold start.
+  /// A cached solution of the same vehicle is tried as the guess before a cold start when
+  /// |turn difference| + |1/R difference| + |initial-state difference| (rad, rad per time
+  /// unit) is below this, or when the initial state is this close to a cached plan of the
+  /// same target (re-planning along it). Larger: more warm attempts that may fail first.
   double warm_start_max_angle_rad = 0.35;
   /// Number of solved problems the cache keeps (least recently used are dropped).
   std::size_t cache_capacity = 2048;
@@ -219,6 +241,7 @@ struct PlanSummary {
   /// t_f; NaN when not computed.
   double analytic_check_difference = 0.0;
 
+  std::string method;            ///< which search strategy produced the returned plan
   int iterations = 0;            ///< optimiser + Newton iterations, all candidates
   int integrations = 0;          ///< integrations of the state-costate system
   int candidates_compared = 0;   ///< verified extremals compared for the minimum
