@@ -409,19 +409,40 @@ int Run(int argc, char** argv) {
     std::printf("\n== 5. C against D (planner, grid %.3g deg)\n", grid_deg);
     double max_rel = 0.0, at = 0.0;
     int c_faster = 0, d_faster = 0;
-    for (double psi = grid_deg; psi <= 180.0 + 1e-9; psi += grid_deg) {
+    auto difference = [](double psi) {
       const Outcome c = Solve(Method::kPlanner, Model::C, psi);
       const Outcome d = Solve(Method::kPlanner, Model::D, psi);
-      if (!c.ok || !d.ok) continue;
-      const double rel = (d.tf - c.tf) / c.tf;
+      return (c.ok && d.ok) ? (d.tf - c.tf) / c.tf : std::nan("");
+    };
+    double prev_psi = 0.0, prev_rel = std::nan("");
+    for (double psi = grid_deg; psi <= 180.0 + 1e-9; psi += grid_deg) {
+      const double rel = difference(psi);
+      if (std::isnan(rel)) continue;
       if (std::abs(rel) > std::abs(max_rel)) {
         max_rel = rel;
         at = psi;
       }
       (rel > 0 ? c_faster : d_faster) += 1;
+      if (!std::isnan(prev_rel) && (rel > 0) != (prev_rel > 0)) {
+        double a = prev_psi, b = psi;
+        const bool a_positive = prev_rel > 0;
+        while (b - a > tolerance_deg) {
+          const double mid = 0.5 * (a + b);
+          const double r = difference(mid);
+          if (std::isnan(r)) break;
+          ((r > 0) == a_positive ? a : b) = mid;
+        }
+        std::printf("  t_f of C and D cross between %.5f and %.5f deg (%s faster below)\n", a, b,
+                    a_positive ? "C" : "D");
+      }
+      prev_psi = psi;
+      prev_rel = rel;
     }
     std::printf("  largest (tf D - tf C) / tf C = %+.4f%% at %.2f deg; C faster at %d grid points, D at %d\n",
                 100.0 * max_rel, at, c_faster, d_faster);
+    for (double psi : {1.0, 10.0, 30.0, 45.0, 60.0, 90.0, 120.0, 135.0, 150.0, 180.0}) {
+      std::printf("    Psi %5.1f deg: (tf D - tf C) / tf C = %+.4f%%\n", psi, 100.0 * difference(psi));
+    }
   }
 
   // 4. Figs. 7-8: C at 57.3 deg.
