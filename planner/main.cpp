@@ -1,45 +1,9 @@
-// planner: the minimum-time retargeting planner process.
-// Parses options, builds the node, wires SIGINT/SIGTERM, runs until told to stop.
-#include "retarget/dds/process.hpp"
+// planner: the minimum-time retargeting planner process (options, node, signals: NodeMain).
+#include "retarget/dds/node_main.hpp"
 #include "retarget/planner_node/planner_node.hpp"
 
-#include <CLI/CLI.hpp>
-
-#include <chrono>
-#include <cstdio>
-#include <iostream>
-
 int main(int argc, char** argv) {
-  retarget::dds::InstallShutdownHandlers();
-  CLI::App app{"planner: solves retarget requests (minimum-time pointing) and publishes torque schedules"};
-  int domain_id = 0;
-  std::string config_dir = retarget::dds::DefaultConfigDir();
-  double duration_s = 0.0;
-  app.add_option("--domain-id", domain_id, "DDS domain id")->check(CLI::Range(0, retarget::dds::kMaxDomainId));
-  app.add_option("--config", config_dir, "config folder (vehicles.yaml, planner.yaml, dds_profiles.xml)")
-      ->check(CLI::ExistingDirectory);
-  app.add_option("--duration", duration_s, "exit by itself after S wall seconds (0: run until SIGINT/SIGTERM)");
-  CLI11_PARSE(app, argc, argv);
-  try {
-    using retarget::config::ConfigPath;
-    const retarget::config::Fleet fleet = retarget::config::LoadFleet(ConfigPath(config_dir, "vehicles.yaml"));
-    const retarget::planner_node::NodeOptions options = retarget::planner_node::LoadNodeOptions(
-        retarget::config::Settings::Load(ConfigPath(config_dir, "planner.yaml")));
-    retarget::dds::ParticipantOptions participant_options;
-    participant_options.domain_id = domain_id;
-    participant_options.profiles_file = retarget::dds::ProfilesFileIn(config_dir);
-    participant_options.name = "planner";
-    retarget::dds::Participant participant(participant_options);
-    retarget::planner_node::PlannerNode node(participant, fleet, options);
-    const auto stop_at = std::chrono::steady_clock::now() + std::chrono::duration<double>(duration_s);
-    node.Run([&] {
-      return !retarget::dds::ShutdownRequested() &&
-             (duration_s <= 0 || std::chrono::steady_clock::now() < stop_at);
-    });
-  } catch (const std::exception& e) {
-    std::cerr << "planner: " << e.what() << std::endl;
-    return 1;
-  }
-  std::printf("planner: stopped\n");
-  return 0;
+  return retarget::dds::NodeMain<retarget::planner_node::PlannerNode>(
+      argc, argv, "planner", "solves retarget requests (minimum-time pointing) and publishes torque schedules",
+      "planner.yaml", retarget::planner_node::LoadNodeOptions);
 }

@@ -1,5 +1,6 @@
 #include "retarget/executor_node/executor_node.hpp"
 
+#include "retarget/dds/convert.hpp"
 #include "retarget/dds/process.hpp"
 
 #include <chrono>
@@ -23,10 +24,10 @@ executor::Schedule FromMessage(const msg::TorqueSchedule& m) {
   s.optimal = m.optimal();
   s.reason = m.reason().to_string();
   s.target = core::Target{m.target_angle_rad(), m.target_distance()};
-  s.initial_state = core::State(m.initial_state()[0], m.initial_state()[1], m.initial_state()[2], m.initial_state()[3]);
+  s.initial_state = dds::ToState(m.initial_state());
   s.plan_start_sim_time = m.plan_start_sim_time();
   s.final_time = m.final_time();
-  for (const auto& seg : m.segments()) s.segments.push_back({seg.start_time(), seg.end_time(), seg.u1(), seg.u2()});
+  s.segments = dds::SegmentsOf(m);
   return s;
 }
 
@@ -96,14 +97,7 @@ void ExecutorNode::Publish(executor::Outputs outputs) {
     m.target_angle_rad(c.target.angle_rad);
     m.target_distance(c.target.distance);
     m.hold(c.hold);
-    for (const core::TorqueSegment& seg : c.segments) {
-      msg::TorqueSegment s;
-      s.start_time(seg.start_time);
-      s.end_time(seg.end_time);
-      s.u1(seg.u1);
-      s.u2(seg.u2);
-      m.segments().push_back(s);
-    }
+    dds::SetSegments(m, c.segments);
     commands_.Write(m);
   }
   for (const executor::ReplanRequest& r : outputs.replans) {
@@ -154,7 +148,7 @@ void ExecutorNode::Run(const std::function<bool()>& keep_running) {
       executor::TelemetrySample sample;
       sample.vehicle_id = t.vehicle_id();
       sample.sim_time = t.sim_time();
-      sample.state = core::State(t.state()[0], t.state()[1], t.state()[2], t.state()[3]);
+      sample.state = dds::ToState(t.state());
       Publish(executor_.OnTelemetry(sample, now));
     }
     for (const msg::TorqueSchedule& s : schedules_.TakeAll()) Publish(executor_.OnSchedule(FromMessage(s), now));

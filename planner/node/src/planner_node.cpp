@@ -1,5 +1,6 @@
 #include "retarget/planner_node/planner_node.hpp"
 
+#include "retarget/dds/convert.hpp"
 #include "retarget/dds/process.hpp"
 
 #include <chrono>
@@ -9,10 +10,6 @@
 
 namespace retarget::planner_node {
 namespace {
-
-core::State ToState(const std::array<double, 4>& a) { return core::State(a[0], a[1], a[2], a[3]); }
-
-std::array<double, 4> ToArray(const core::State& x) { return {x(0), x(1), x(2), x(3)}; }
 
 Request FromMessage(const msg::RetargetRequest& m) {
   Request r;
@@ -68,16 +65,14 @@ PlannerNode::PlannerNode(dds::Participant& participant, config::Fleet fleet, Nod
         dds::ReaderOptions<msg::Telemetry> o;
         // Only copies the sample into the service (a lock and an assignment).
         o.on_sample = [this](const msg::Telemetry& t) {
-          service_.ObserveTelemetry(t.vehicle_id(), t.sim_time(), ToState(t.state()));
+          service_.ObserveTelemetry(t.vehicle_id(), t.sim_time(), dds::ToState(t.state()));
         };
         return o;
       }()),
       commands_(participant, [this] {
         dds::ReaderOptions<msg::TorqueCommand> o;
         o.on_sample = [this](const msg::TorqueCommand& c) {
-          std::vector<core::TorqueSegment> segments;
-          for (const auto& s : c.segments()) segments.push_back({s.start_time(), s.end_time(), s.u1(), s.u2()});
-          service_.ObserveCommand(c.vehicle_id(), c.hold(), std::move(segments));
+          service_.ObserveCommand(c.vehicle_id(), c.hold(), dds::SegmentsOf(c));
         };
         return o;
       }()),
@@ -135,20 +130,13 @@ void PlannerNode::Publish(const Request& request, const Answer& answer) {
     m.model(std::string(core::ModelName(p.model)));
     m.target_angle_rad(p.target_angle_rad);
     m.target_distance(p.target_distance);
-    m.initial_state(ToArray(answer.initial_state));
+    m.initial_state(dds::ToArray(answer.initial_state));
     m.plan_start_sim_time(answer.plan_start_sim_time);
     m.final_time(p.final_time);
-    for (const core::TorqueSegment& seg : p.segments) {
-      msg::TorqueSegment s;
-      s.start_time(seg.start_time);
-      s.end_time(seg.end_time);
-      s.u1(seg.u1);
-      s.u2(seg.u2);
-      m.segments().push_back(s);
-    }
+    dds::SetSegments(m, p.segments);
     m.u1_switch_times(p.u1_switch_times);
     m.u2_switch_times(p.u2_switch_times);
-    m.predicted_final_state(ToArray(p.predicted_final_state));
+    m.predicted_final_state(dds::ToArray(p.predicted_final_state));
     m.boundary_residual(p.boundary_residual);
     m.hamiltonian_max_abs(p.hamiltonian_max_abs);
     m.solve_time_ms(p.solve_time_ms);

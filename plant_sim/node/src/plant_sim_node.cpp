@@ -1,5 +1,6 @@
 #include "retarget/plant_sim_node/plant_sim_node.hpp"
 
+#include "retarget/dds/convert.hpp"
 #include "retarget/dds/process.hpp"
 
 #include <algorithm>
@@ -65,10 +66,7 @@ sim::Command FromMessage(const msg::TorqueCommand& m) {
   c.request_id = m.request_id();
   c.target = core::Target{m.target_angle_rad(), m.target_distance()};
   c.hold = m.hold();
-  c.segments.reserve(m.segments().size());
-  for (const msg::TorqueSegment& s : m.segments()) {
-    c.segments.push_back(sim::Segment{s.start_time(), s.end_time(), s.u1(), s.u2()});
-  }
+  c.segments = dds::SegmentsOf(m);
   return c;
 }
 
@@ -81,14 +79,7 @@ msg::TorqueCommand ToMessage(const sim::Command& c, double stamp_s) {
   m.target_angle_rad(c.target.angle_rad);
   m.target_distance(c.target.distance);
   m.hold(c.hold);
-  for (const sim::Segment& g : c.segments) {
-    msg::TorqueSegment s;
-    s.start_time(g.start_time);
-    s.end_time(g.end_time);
-    s.u1(g.u1);
-    s.u2(g.u2);
-    m.segments().push_back(s);
-  }
+  dds::SetSegments(m, c.segments);
   return m;
 }
 
@@ -98,7 +89,7 @@ msg::Telemetry ToMessage(const sim::TelemetrySample& s, double stamp_s) {
   m.sim_time(s.sim_time);
   m.stamp_s(stamp_s);
   m.model(std::string(core::ModelName(s.model)));
-  m.state({s.state(0), s.state(1), s.state(2), s.state(3)});
+  m.state(dds::ToArray(s.state));
   m.applied_u({s.applied_u(0), s.applied_u(1)});
   m.holding_torque({s.holding_torque[0], s.holding_torque[1]});
   m.holding_torque_exceeds_limit(s.holding_torque_exceeds_limit);

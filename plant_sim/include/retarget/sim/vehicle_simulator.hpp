@@ -18,6 +18,7 @@
 #pragma once
 
 #include "retarget/core/dynamics.hpp"
+#include "retarget/core/propagate.hpp"
 
 #include <cstddef>
 #include <cstdint>
@@ -31,12 +32,7 @@ namespace retarget::sim {
 
 /// One stretch of constant normalised torque u = T / T_max (Eqs. (3)-(4)), in simulation
 /// time (the vehicle's time unit). Active on [start_time, end_time).
-struct Segment {
-  double start_time = 0.0;  ///< time unit
-  double end_time = 0.0;    ///< time unit, > start_time
-  double u1 = 0.0;          ///< shoulder torque / shoulder limit, in [-1, 1]
-  double u2 = 0.0;          ///< elbow (A-C) or link-2 direct (D) torque / its limit, in [-1, 1]
-};
+using Segment = core::TorqueSegment;
 
 /// CVODE settings. Every field has a default fit for the paper's nondimensional vehicles.
 struct IntegratorOptions {

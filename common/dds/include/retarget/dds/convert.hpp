@@ -1,0 +1,53 @@
+#pragma once
+
+/// @file
+/// Conversions between the generated message types and the DDS-free types of the core,
+/// shared by every node so each field is mapped in one place.
+
+#include <array>
+#include <vector>
+
+#include "Retarget.h"
+#include "retarget/core/dynamics.hpp"
+#include "retarget/core/propagate.hpp"
+
+namespace retarget::dds {
+
+/// x1..x4 of a message's `double[4]` state field.
+inline core::State ToState(const std::array<double, 4>& a) { return core::State(a[0], a[1], a[2], a[3]); }
+
+/// A state as a message's `double[4]` field.
+inline std::array<double, 4> ToArray(const core::State& x) { return {x(0), x(1), x(2), x(3)}; }
+
+/// One torque segment, message to core.
+inline core::TorqueSegment FromMessage(const msg::TorqueSegment& m) {
+  return core::TorqueSegment{m.start_time(), m.end_time(), m.u1(), m.u2()};
+}
+
+/// One torque segment, core to message.
+inline msg::TorqueSegment ToMessage(const core::TorqueSegment& s) {
+  msg::TorqueSegment m;
+  m.start_time(s.start_time);
+  m.end_time(s.end_time);
+  m.u1(s.u1);
+  m.u2(s.u2);
+  return m;
+}
+
+/// The segments of a TorqueSchedule or TorqueCommand.
+template <class Message>
+std::vector<core::TorqueSegment> SegmentsOf(const Message& message) {
+  std::vector<core::TorqueSegment> segments;
+  segments.reserve(message.segments().size());
+  for (const msg::TorqueSegment& m : message.segments()) segments.push_back(FromMessage(m));
+  return segments;
+}
+
+/// Replaces the segments of a TorqueSchedule or TorqueCommand.
+template <class Message>
+void SetSegments(Message& message, const std::vector<core::TorqueSegment>& segments) {
+  message.segments().clear();
+  for (const core::TorqueSegment& s : segments) message.segments().push_back(ToMessage(s));
+}
+
+}  // namespace retarget::dds

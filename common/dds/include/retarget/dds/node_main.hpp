@@ -1,0 +1,66 @@
+#pragma once
+
+/// @file
+/// The main() of a node process that reads the fleet and one settings file: options
+/// --domain-id, --config, --duration; SIGINT/SIGTERM; a clear message and exit status 1 on a
+/// bad config (naming file and key) or DDS failure. Used by the planner and the executor:
+///
+/// @code
+///   int main(int argc, char** argv) {
+///     return retarget::dds::NodeMain<PlannerNode>(argc, argv, "planner", "solves ...", "planner.yaml",
+///                                                 LoadNodeOptions);
+///   }
+/// @endcode
+
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include "retarget/common/config.hpp"
+#include "retarget/dds/participant.hpp"
+#include "retarget/dds/process.hpp"
+
+namespace retarget::dds {
+
+/// Runs `Node` (constructed as Node(participant, fleet, options), then Run(keep_running))
+/// until SIGINT/SIGTERM or --duration. `load_options` turns the settings file into the
+/// node's options. Returns the process exit status.
+template <class Node, class LoadOptions>
+int NodeMain(int argc, char** argv, const std::string& name, const std::string& description,
+             const std::string& settings_file, LoadOptions load_options) {
+  InstallShutdownHandlers();  // before any thread starts
+  CLI::App app{name + ": " + description};
+  int domain_id = 0;
+  std::string config_dir = DefaultConfigDir();
+  double duration_s = 0.0;
+  app.add_option("--domain-id", domain_id, "DDS domain id")->check(CLI::Range(0, kMaxDomainId));
+  app.add_option("--config", config_dir, "config folder (vehicles.yaml, " + settings_file + ", dds_profiles.xml)")
+      ->check(CLI::ExistingDirectory);
+  app.add_option("--duration", duration_s, "exit by itself after S wall seconds (0: run until SIGINT/SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const config::Fleet fleet = config::LoadFleet(config::ConfigPath(config_dir, "vehicles.yaml"));
+    const auto options = load_options(config::Settings::Load(config::ConfigPath(config_dir, settings_file)));
+    ParticipantOptions participant_options;
+    participant_options.domain_id = domain_id;
+    participant_options.profiles_file = ProfilesFileIn(config_dir);
+    participant_options.name = name;
+    Participant participant(participant_options);
+    Node node(participant, fleet, options);
+    const auto stop_at = std::chrono::steady_clock::now() + std::chrono::duration<double>(duration_s);
+    node.Run([&] {
+      return !ShutdownRequested() && (duration_s <= 0 || std::chrono::steady_clock::now() < stop_at);
+    });
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
+    return 1;
+  }
+  std::printf("%s: stopped\n", name.c_str());
+  return 0;
+}
+
+}  // namespace retarget::dds
