@@ -11,7 +11,7 @@ TEST(EndToEnd, NominalRetargetOfEachModelCompletesOnTheMinimumTime) {
   for (const char* vehicle : {"sc-a", "sc-b", "sc-c", "sc-d"}) ids[vehicle] = system.Send(vehicle, 90.0);
   for (const auto& [vehicle, id] : ids) {
     const auto final_status = system.WaitFinal(vehicle, id);
-    ASSERT_TRUE(final_status) << vehicle << "\n" << system.Describe();
+    ASSERT_TRUE(final_status) << vehicle << "\n" << ShowHistory(system.History(vehicle, id)) << system.Describe();
     EXPECT_EQ(final_status->state(), msg::RetargetState::COMPLETED) << vehicle << ": " << Show(final_status);
     EXPECT_LE(std::abs(final_status->pointing_error_rad()), 1e-6) << vehicle << ": " << Show(final_status);
     EXPECT_NEAR(final_status->achieved_time(), final_status->planned_time(), 1e-3) << vehicle;

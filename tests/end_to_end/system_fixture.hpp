@@ -230,6 +230,15 @@ class System {
   std::uint64_t next_id_ = 1;
 };
 
+/// Every status of one request, one per line, for assertion messages.
+inline std::string ShowHistory(const RequestHistory& h) {
+  std::string out;
+  for (const auto& s : h.statuses) {
+    out += "  [" + s.source() + "] " + std::string(dds::ToString(s.state())) + ": " + s.reason().to_string() + "\n";
+  }
+  return out.empty() ? "  (no status)\n" : out;
+}
+
 /// Readable summary of a final status for assertion messages.
 inline std::string Show(const std::optional<msg::RetargetStatus>& s) {
   if (!s) return "no final status";

@@ -65,13 +65,11 @@ NodeOptions LoadNodeOptions(const config::Settings& s) {
 
 ExecutorNode::ExecutorNode(dds::Participant& participant, const config::Fleet& fleet, NodeOptions options)
     : options_(options),
+      started_wall_(dds::WallClockSeconds()),
       executor_(Vehicles(fleet), options.executor),
-      schedules_(participant, [] {
-        // A schedule published before this executor started is not ours to execute.
-        dds::ReaderOptions<msg::TorqueSchedule> o;
-        o.receive_durable_history = false;
-        return o;
-      }()),
+      // Durable, so a schedule published while this reader was still being matched is not
+      // lost; Run() ignores those stamped before this executor started (not ours to execute).
+      schedules_(participant),
       telemetry_(participant),
       statuses_(participant, [] {
         dds::ReaderOptions<msg::RetargetStatus> o;
@@ -151,7 +149,10 @@ void ExecutorNode::Run(const std::function<bool()>& keep_running) {
       sample.state = dds::ToState(t.state());
       Publish(executor_.OnTelemetry(sample, now));
     }
-    for (const msg::TorqueSchedule& s : schedules_.TakeAll()) Publish(executor_.OnSchedule(FromMessage(s), now));
+    for (const msg::TorqueSchedule& s : schedules_.TakeAll()) {
+      if (s.stamp_s() < started_wall_) continue;  // published before this executor started
+      Publish(executor_.OnSchedule(FromMessage(s), now));
+    }
     for (const msg::RetargetStatus& s : statuses_.TakeAll()) {
       const std::string source = s.source();
       if (source == "planner" && (s.state() == msg::RetargetState::PLAN_FAILED ||

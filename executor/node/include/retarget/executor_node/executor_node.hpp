@@ -1,7 +1,7 @@
 // The executor process on the bus: adapts executor::Executor to DDS.
 //
-// Reads:  retarget/schedule (TorqueSchedule, only those published after this executor
-//         started), retarget/telemetry (Telemetry, with a requested deadline),
+// Reads:  retarget/schedule (TorqueSchedule, only those stamped after this executor
+//         started: it compares the planner's wall-clock stamp with its own), retarget/telemetry (Telemetry, with a requested deadline),
 //         retarget/status (RetargetStatus: the planner's failures of re-plans, the plant's
 //         refusals of commands), retarget/request (RetargetRequest: operator requests that
 //         preempt a running one).
@@ -41,6 +41,7 @@ class ExecutorNode {
   void Publish(executor::Outputs outputs);
 
   NodeOptions options_;
+  double started_wall_;  // wall clock at construction, s since the epoch
   executor::Executor executor_;
   dds::Reader<msg::TorqueSchedule> schedules_;
   dds::Reader<msg::Telemetry> telemetry_;
