@@ -371,7 +371,7 @@ int Run(int argc, char** argv) {
             std::printf("  (%d solves)\n", t.solves);
             std::printf("      at %.5f: tf %.10f, %s\n      at %.5f: tf %.10f, %s\n", a, oa.tf,
                         FractionsText(oa).c_str(), b, ob.tf, FractionsText(ob).c_str());
-            if (stuck) break;
+            if (stuck) std::printf("      (the change lies inside the bracket above, which the solver could not resolve)\n");
             lo = b;
             o_lo = ob;
           }
