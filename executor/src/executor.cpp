@@ -187,7 +187,9 @@ Outputs Executor::Continue(VehicleTrack& track, const Schedule& schedule, double
   Execution& e = *track.execution;
   e.pending_replan.reset();
   if (!schedule.optimal) {
-    return Abort(id, track, "re-plan " + std::to_string(e.replans) + " failed: " + schedule.reason);
+    // The next state may well be solvable: try again, within the re-plan budget.
+    return RequestReplan(id, track, "re-plan " + std::to_string(e.replans) + " failed: " + schedule.reason,
+                         wall_time);
   }
   const double now = track.latest ? track.latest->sim_time : 0.0;
   const double t0 = schedule.plan_start_sim_time;
@@ -255,12 +257,14 @@ Outputs Executor::RequestReplan(const std::string& vehicle_id, VehicleTrack& tra
 }
 
 Outputs Executor::OnPlannerFailure(const std::string& vehicle_id, std::uint64_t request_id,
-                                   const std::string& reason, double) {
+                                   const std::string& reason, double wall_time) {
   auto it = tracks_.find(vehicle_id);
   if (it == tracks_.end() || !it->second.execution) return {};
   VehicleTrack& track = it->second;
   if (track.execution->pending_replan == request_id) {
-    return Abort(vehicle_id, track, "re-plan failed: " + reason);
+    track.execution->pending_replan.reset();
+    return RequestReplan(vehicle_id, track,
+                         "re-plan " + std::to_string(track.execution->replans) + " failed: " + reason, wall_time);
   }
   return {};
 }

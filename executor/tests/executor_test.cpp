@@ -150,6 +150,30 @@ TEST(Executor, ScheduleWaitingForFirstTelemetryStartsWhenItArrives) {
   EXPECT_TRUE(ex.Tick(0.52).statuses.empty());
 }
 
+TEST(Executor, FailedReplansAreRetriedWithinTheBudget) {
+  ExecutorOptions o = Options();
+  o.max_replans = 2;
+  Executor ex({{"sc-a", ModelA()}}, o);
+  FakePlant plant;
+  plant.vehicle.mass.I3 *= 1.05;
+  double wall = 0.0;
+  ex.OnTelemetry(plant.Step(0.01), wall);
+  plant.Apply(ex.OnSchedule(BangBangA(1, kPi / 2), wall).commands.at(0));
+  std::vector<ReplanRequest> replans;
+  while (replans.empty() && plant.t < 5) replans = ex.OnTelemetry(plant.Step(0.01), wall += 0.01).replans;
+  ASSERT_EQ(replans.size(), 1u);
+  Outputs retry = ex.OnPlannerFailure("sc-a", replans[0].request_id, "not_converged: no extremal", wall);
+  ASSERT_EQ(retry.replans.size(), 1u);
+  EXPECT_NE(retry.replans[0].request_id, replans[0].request_id);
+  EXPECT_NE(retry.statuses.at(0).reason.find("re-plan 1 failed: not_converged"), std::string::npos);
+  // The old failure reported again (schedule and status both say so) changes nothing.
+  EXPECT_TRUE(ex.OnPlannerFailure("sc-a", replans[0].request_id, "again", wall).statuses.empty());
+  Outputs last = ex.OnPlannerFailure("sc-a", retry.replans[0].request_id, "not_converged", wall);
+  ASSERT_EQ(last.statuses.size(), 1u);
+  EXPECT_EQ(last.statuses[0].state, RequestState::kAborted);
+  EXPECT_NE(last.statuses[0].reason.find("re-plan limit reached (2)"), std::string::npos) << last.statuses[0].reason;
+}
+
 TEST(Executor, TelemetryLossAbortsWithHold) {
   Executor ex({{"sc-a", ModelA()}}, Options());
   FakePlant plant;

@@ -136,8 +136,9 @@ class Executor {
   /// A schedule from the planner: executes it (operator request) or continues with it (re-plan).
   Outputs OnSchedule(const Schedule& schedule, double wall_time);
 
-  /// The planner refused or failed a request this executor is following (for a re-plan:
-  /// aborts the operator request it serves, with the planner's reason).
+  /// The planner refused or failed a request this executor is following: a failed re-plan
+  /// is asked again from the next state, within max_replans (then the request is aborted
+  /// with the planner's reason).
   Outputs OnPlannerFailure(const std::string& vehicle_id, std::uint64_t request_id,
                            const std::string& reason, double wall_time);
 
