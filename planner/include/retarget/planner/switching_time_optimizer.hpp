@@ -13,24 +13,29 @@
 //                link 2 points at the target, not away (ERRATA.md: R cos(Psi-x1-x3) > cos x3)
 //                0 <= tau_1 <= ... <= tau_n <= t_f for each control's switching times
 //
-// The last two pointing conditions are handed to SLSQP as one equality on a continuous
-// angle: x1 + x3 - beta(x1) = 2 pi k, beta the bearing of the target from the elbow and k
-// the turn count nearest the starting point. That is the same set (pointing away would be
-// an odd multiple of pi), but its gradient never vanishes, whereas (12) alone is flat where
-// link 2 is perpendicular to the line of sight (SLSQP's first step from a rough guess then
-// jumps to t_f = 0) and a wrapped angle sends iterates to an extra full turn. The re-check
-// evaluates (12) and PointsAtTarget themselves.
-//
 // where x(t_f) comes from integrating Eqs. (5)-(8) arc by arc under the piecewise-constant
 // control (each arc separately, so no step straddles a switch) with Gragg-Bulirsch-Stoer
 // extrapolation. Gradients are exact sensitivities: the state transition matrix of each arc
 // is integrated with the state, and d x(t_f)/d tau = Phi(t_f, tau) [f(x(tau), u-) - f(x(tau), u+)].
 // NLopt's SLSQP solves the problem; every answer is then re-integrated and its constraints
-// re-checked here, because SLSQP can report success with constraints violated.
+// (and first-order optimality) re-checked here, because SLSQP can report success with
+// constraints violated.
+//
+// The two pointing conditions are handed to SLSQP as one equality on a continuous angle:
+// x1 + x3 - beta(x1) = 2 pi k, beta the bearing of the target from the elbow and k the turn
+// count nearest the starting point. That is the same set (pointing away would be an odd
+// multiple of pi), but its gradient never vanishes, whereas (12) alone is flat where link 2
+// is perpendicular to the line of sight (SLSQP's first step from a rough guess then jumps to
+// t_f = 0) and a wrapped angle sends iterates to an extra full turn. The re-check evaluates
+// (12) and PointsAtTarget themselves.
 //
 // The result is a local minimum of t_f for one structure. SearchSwitchingStructures() tries
-// the plausible structures from several starts and returns the fastest feasible one together
-// with every candidate, so that the planner's claim of a global minimum can be checked.
+// the plausible structures from several starts, returns the fastest feasible one together
+// with every candidate, and checks it against Pontryagin's sign condition (18) with a costate
+// recovered afterwards from the KKT multipliers and the arcs' transition matrices (no costate
+// equation is integrated and the search never uses it otherwise); where (18) fails it inserts
+// a switch pair and solves again. This is how the planner's claim of a global minimum is
+// checked independently.
 //
 // Dependencies: retarget_core (Eigen) and NLopt only. No DDS, no CVODE, no clock reads other
 // than measuring solve time.
