@@ -6,7 +6,7 @@ lead_time: 0.2
 # Re-plan from the measured state when it strays this far from the prediction.
 drift:
   angle_tolerance_rad: 1.0e-3
-  rate_tolerance: 1.0e-3
+  rate_tolerance: 1.0e-2
 # Re-plans allowed per request before it is aborted.
 max_replans: 8
 # Completed when, after the last torque, the pointing error and both joint rates are below

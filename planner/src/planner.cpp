@@ -1,4 +1,5 @@
 #include "retarget/planner/planner.hpp"
+#include "retarget/planner/switching_time_optimizer.hpp"
 
 #include "retarget/planner/extremal.hpp"
 #include "solver.hpp"
@@ -7,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cmath>
+#include <optional>
 #include <iomanip>
 #include <limits>
 #include <list>
@@ -885,6 +887,35 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
   std::vector<Verified> candidates;
   std::string failures;
   double remaining_on_cached_plan = std::numeric_limits<double>::infinity();
+  // Plausibility of a minimum (models C, D): the linearised problem's minimum time is a
+  // rough estimate; an answer far slower than it may mean only slow extremals were found
+  // (seen re-planning from a state just off the end of an optimal trajectory). But far
+  // from rest the estimate itself can be far too low, so a slow-looking answer is put to
+  // the independent switching-time optimisation (switching_time_optimizer.hpp): it stands
+  // when no bang-bang schedule of the usual structures is faster.
+  double estimate = std::numeric_limits<double>::infinity();
+  std::optional<double> sto_best;  // fastest t_f of the structure search, once run
+  std::string plausibility_note;
+  auto plausible = [&](double final_time) {
+    if (!(P.vehicle.model == Model::C || P.vehicle.model == Model::D)) return true;
+    if (!std::isfinite(estimate)) {
+      for (const detail::Guess& g : detail::LinearExtremalGuesses(P, frame.turn)) {
+        estimate = std::min(estimate, g.final_time);
+      }
+      if (std::isfinite(remaining_on_cached_plan)) estimate = std::min(estimate, remaining_on_cached_plan);
+    }
+    if (!(final_time > kSlowFactor * estimate)) return true;
+    if (!sto_best) {
+      sto_best = std::numeric_limits<double>::infinity();
+      try {
+        const StructureSearchSummary sto = SearchSwitchingStructures(P.vehicle, P.initial_state, P.target);
+        if (sto.found) sto_best = sto.best.final_time;
+      } catch (const std::exception& e) {
+        plausibility_note = std::string("; switching-time check failed: ") + e.what();
+      }
+    }
+    return *sto_best >= final_time * (1.0 - 1e-6);
+  };
 
   if (P.vehicle.model == Model::A || P.vehicle.model == Model::B) {
     Extremal closed;
@@ -981,8 +1012,14 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
         }
       }
     }
-    if (candidates.empty()) {
-      candidates = ColdSearch(frame, options, settings, &counters, deadline, &failures);
+    // A warm start can land on a slow extremal (seen re-planning from a state just off the
+    // end of an optimal trajectory): when every warm candidate is implausibly slow (see
+    // Plausible below), search cold as well and compare.
+    bool plausible_warm = false;
+    for (const Verified& v : candidates) plausible_warm = plausible_warm || plausible(v.extremal.final_time);
+    if (!plausible_warm && !deadline.Expired()) {
+      std::vector<Verified> cold = ColdSearch(frame, options, settings, &counters, deadline, &failures);
+      for (Verified& v : cold) candidates.push_back(std::move(v));
     }
   }
 
@@ -1006,33 +1043,14 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
     }
   }
   summary.candidates_compared = optimal_count;
-  // Plausibility of the minimum (models C, D): the linearised problem's minimum time is a
-  // rough estimate; an answer far slower than it means only slow extremals were found,
-  // and a faster one almost certainly exists (seen when re-planning from a state just off
-  // the end of an optimal trajectory). Such an answer is not called optimal.
-  if (best && best->status == PlanStatus::kOptimal &&
-      (P.vehicle.model == Model::C || P.vehicle.model == Model::D)) {
-    double estimate = std::numeric_limits<double>::infinity();
-    for (const detail::Guess& g : detail::LinearExtremalGuesses(P, frame.turn)) {
-      estimate = std::min(estimate, g.final_time);
-    }
-    if (std::getenv("RETARGET_PLANNER_DEBUG")) {
-      std::fprintf(stderr, "[planner] t_f %.9g linearised estimate %.9g ratio %.3f\n",
-                   best->extremal.final_time, estimate, best->extremal.final_time / estimate);
-    }
-    // Starting near a cached optimal plan, the remaining time of that plan is a far better
-    // estimate (close to the answer, up to the square root of the distance from the path).
-    if (std::isfinite(remaining_on_cached_plan)) {
-      estimate = std::min(estimate, remaining_on_cached_plan);
-    }
-    if (best->extremal.final_time > kSlowFactor * estimate) {
-      Verified* slow = const_cast<Verified*>(best);
-      slow->status = PlanStatus::kNotConverged;
-      slow->message = "only a slow extremal was found (t_f " + Num(best->extremal.final_time, 6) +
-                      ", " + Num(best->extremal.final_time / estimate, 3) +
-                      " times the linearised estimate " + Num(estimate, 6) +
-                      "): a faster one exists and was missed, so this is not returned as optimal";
-    }
+  if (best && best->status == PlanStatus::kOptimal && !plausible(best->extremal.final_time)) {
+    Verified* slow = const_cast<Verified*>(best);
+    slow->status = PlanStatus::kNotConverged;
+    slow->message = "only a slow extremal was found (t_f " + Num(best->extremal.final_time, 6) + ", " +
+                    Num(best->extremal.final_time / estimate, 3) + " times the linearised estimate " +
+                    Num(estimate, 6) + "; the switching-time optimisation reaches " +
+                    (sto_best && std::isfinite(*sto_best) ? Num(*sto_best, 6) : std::string("no solution")) +
+                    plausibility_note + "): a faster one exists and was missed, so this is not returned as optimal";
   }
   if (!best) {
     summary.status = deadline.Expired() ? PlanStatus::kTimeLimit

@@ -11,7 +11,7 @@ void HeavierPlant(const std::string& dir) {
   const std::string paper = "mass_properties: {I1: 0.25, I2: 0.25, I3: 1.0, I4: 0.375}";
   const std::string heavier = "mass_properties: {I1: 0.2625, I2: 0.2625, I3: 1.05, I4: 0.39375}";
   const auto at = fleet.find(paper, fleet.find("id: sc-c"));
-  ASSERT_NE(at, std::string::npos);
+  if (at == std::string::npos) throw std::runtime_error("sc-c's mass properties not found in vehicles.yaml");
   fleet.replace(at, paper.size(), heavier);
   std::ofstream(dir + "/vehicles_true.yaml") << fleet;
   EditConfig(dir, "plant_sim.yaml", "fleet_file: vehicles.yaml", "fleet_file: vehicles_true.yaml");
@@ -21,8 +21,8 @@ TEST(EndToEnd, OpenLoopMissesUnderFivePercentInertiaError) {
   System system(RETARGET_TEST_NAME, [](const std::string& dir) {
     HeavierPlant(dir);
     EditConfig(dir, "executor.yaml", "max_replans: 8", "max_replans: 0");
-    EditConfig(dir, "executor.yaml", "angle_tolerance_rad: 1.0e-3", "angle_tolerance_rad: 10.0");
-    EditConfig(dir, "executor.yaml", "rate_tolerance: 1.0e-3", "rate_tolerance: 10.0");
+    EditConfig(dir, "executor.yaml", "drift:\n  angle_tolerance_rad: 1.0e-3\n  rate_tolerance: 1.0e-2",
+               "drift:\n  angle_tolerance_rad: 10.0\n  rate_tolerance: 10.0");
   });
   const std::uint64_t id = system.Send("sc-c", 90.0);
   const auto final_status = system.WaitFinal("sc-c", id);

@@ -21,6 +21,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -29,14 +30,14 @@ namespace retarget::e2e {
 
 inline constexpr double kPi = 3.14159265358979323846;
 
-/// Replaces `from` by `to` in a copied config file; fails the test when `from` is absent,
-/// so an edit can never silently do nothing.
+/// Replaces `from` by `to` in a copied config file; throws (failing the test at once) when
+/// `from` is absent, so an edit can never silently do nothing.
 inline void EditConfig(const std::string& dir, const std::string& file, const std::string& from,
                        const std::string& to) {
   const std::string path = dir + "/" + file;
   std::string text = test::ReadFile(path);
   const auto at = text.find(from);
-  ASSERT_NE(at, std::string::npos) << "'" << from << "' not found in " << path;
+  if (at == std::string::npos) throw std::runtime_error("'" + from + "' not found in " + path);
   text.replace(at, from.size(), to);
   std::ofstream(path) << text;
 }

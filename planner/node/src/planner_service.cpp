@@ -161,7 +161,11 @@ Answer PlannerService::Plan(const Request& request) {
     answer.reason = summary->BriefReport();
   } else {
     answer.kind = Answer::Kind::kPlanFailed;
-    answer.reason = std::string(planner::PlanStatusName(summary->status)) + ": " + summary->message;
+    std::ostringstream from;
+    from.precision(17);
+    from << " (from x0 = [" << answer.initial_state(0) << ", " << answer.initial_state(1) << ", "
+         << answer.initial_state(2) << ", " << answer.initial_state(3) << "])";
+    answer.reason = std::string(planner::PlanStatusName(summary->status)) + ": " + summary->message + from.str();
   }
   return answer;
 }
