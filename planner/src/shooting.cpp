@@ -54,29 +54,33 @@ std::string Short(double v) {
   return buffer;
 }
 
+// The costates that are unknowns of the shooting problem: lambda1, lambda2 of the free
+// shoulder (model A), lambda3, lambda4 of the free elbow (model B), all four (C, D). Writes
+// their indices into `index` and returns how many there are.
+int FreeCostates(Model model, int index[4]) {
+  switch (model) {
+    case Model::A:
+      index[0] = 0;
+      index[1] = 1;
+      return 2;
+    case Model::B:
+      index[0] = 2;
+      index[1] = 3;
+      return 2;
+    case Model::C:
+    case Model::D:
+    default:
+      for (int i = 0; i < 4; ++i) index[i] = i;
+      return 4;
+  }
+}
+
 }  // namespace
 
 ShootingFunction::ShootingFunction(const ShootingProblem& problem, double tolerance,
                                    int max_switches, WorkCounters* counters)
     : problem_(problem), tolerance_(tolerance), max_switches_(max_switches), counters_(counters) {
-  switch (problem.vehicle.model) {
-    case Model::A:
-      n_ = 3;
-      costate_index_[0] = 0;
-      costate_index_[1] = 1;
-      break;
-    case Model::B:
-      n_ = 3;
-      costate_index_[0] = 2;
-      costate_index_[1] = 3;
-      break;
-    case Model::C:
-    case Model::D:
-    default:
-      n_ = 5;
-      for (int i = 0; i < 4; ++i) costate_index_[i] = i;
-      break;
-  }
+  n_ = FreeCostates(problem.vehicle.model, costate_index_) + 1;  // + t_f
 }
 
 Eigen::VectorXd ShootingFunction::Pack(const Costate& lambda0, double final_time) const {
@@ -194,24 +198,7 @@ StructuredShooting::StructuredShooting(const ShootingProblem& problem, SwitchStr
                                        double tolerance, WorkCounters* counters)
     : problem_(problem), structure_(std::move(structure)), tolerance_(tolerance),
       counters_(counters) {
-  switch (problem.vehicle.model) {
-    case Model::A:
-      n_costates_ = 2;
-      costate_index_[0] = 0;
-      costate_index_[1] = 1;
-      break;
-    case Model::B:
-      n_costates_ = 2;
-      costate_index_[0] = 2;
-      costate_index_[1] = 3;
-      break;
-    case Model::C:
-    case Model::D:
-    default:
-      n_costates_ = 4;
-      for (int i = 0; i < 4; ++i) costate_index_[i] = i;
-      break;
-  }
+  n_costates_ = FreeCostates(problem.vehicle.model, costate_index_);
   n_ = n_costates_ + static_cast<int>(structure_.switch_controls.size()) + 1;
 }
 
