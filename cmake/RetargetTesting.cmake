@@ -21,7 +21,7 @@
 # Rules every integration test follows (see tests/support/include/retarget/test/*.hpp):
 #   - own DDS domain: UniqueDomainId(RETARGET_TEST_NAME), passed to each process as --domain-id;
 #   - every process is a ChildProcess (posix_spawn, output captured to files) that the test
-#     ends by pid (Stop(): SIGTERM then SIGKILL) and reaps; never pkill/killall;
+#     ends by pid (Stop(): SIGTERM then SIGKILL) and reaps; never by process name;
 #   - every process also gets a --duration bound so nothing outlives a crashed test;
 #   - on failure, print ChildProcess::Describe() (command line, exit status, output tails).
 

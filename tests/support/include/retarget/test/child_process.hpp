@@ -2,7 +2,7 @@
 
 /// @file
 /// ChildProcess: a process started by a multi-process test, which the test owns and always
-/// ends by its pid (SIGTERM, then SIGKILL) and reaps. Never pkill/killall.
+/// ends by its pid (SIGTERM, then SIGKILL) and reaps, never by process name.
 ///
 /// @code
 ///   retarget::test::ChildProcess sim({RETARGET_PROCESS_PLANT_SIM, "--domain-id", std::to_string(domain),
