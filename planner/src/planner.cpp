@@ -887,6 +887,9 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
   std::vector<Verified> candidates;
   std::string failures;
   double remaining_on_cached_plan = std::numeric_limits<double>::infinity();
+  // Number of warm candidates when a cold search was added after them (see below).
+  constexpr std::size_t kNoColdFallback = std::numeric_limits<std::size_t>::max();
+  std::size_t warm_candidates = kNoColdFallback;
   // Plausibility of a minimum (models C, D): the linearised problem's minimum time is a
   // rough estimate; an answer far slower than it may mean only slow extremals were found
   // (seen re-planning from a state just off the end of an optimal trajectory). But far
@@ -1018,6 +1021,7 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
     bool plausible_warm = false;
     for (const Verified& v : candidates) plausible_warm = plausible_warm || plausible(v.extremal.final_time);
     if (!plausible_warm && !deadline.Expired()) {
+      warm_candidates = candidates.size();
       std::vector<Verified> cold = ColdSearch(frame, options, settings, &counters, deadline, &failures);
       for (Verified& v : cold) candidates.push_back(std::move(v));
     }
@@ -1043,6 +1047,10 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
     }
   }
   summary.candidates_compared = optimal_count;
+  if (warm_candidates != kNoColdFallback && best) {
+    // Warm and cold candidates were compared: warm only if a warm one won.
+    summary.warm_started = static_cast<std::size_t>(best - candidates.data()) < warm_candidates;
+  }
   if (best && best->status == PlanStatus::kOptimal && !plausible(best->extremal.final_time)) {
     Verified* slow = const_cast<Verified*>(best);
     slow->status = PlanStatus::kNotConverged;
