@@ -91,6 +91,15 @@ Command Executor::MakeCommand(const std::string& vehicle_id, VehicleTrack& track
   c.request_id = track.execution->request_id;
   c.target = schedule.target;
   c.segments = core::ShiftSegments(schedule.segments, start_sim_time);
+  // The execution now follows this command: its prediction starts from the plan's initial
+  // state at the start time, re-based on the first sample (see OnTelemetry).
+  Execution& e = *track.execution;
+  e.command_id = c.command_id;
+  e.segments = c.segments;
+  e.command_end_time = c.segments.empty() ? start_sim_time : c.segments.back().end_time;
+  e.predicted_state = schedule.initial_state;
+  e.predicted_time = start_sim_time;
+  e.anchored = false;
   return c;
 }
 
@@ -168,11 +177,6 @@ Outputs Executor::Start(VehicleTrack& track, const Schedule& schedule, double wa
   Execution& ex = *track.execution;
   ex.first_torque_time = t0;
   Command command = MakeCommand(id, track, schedule, t0);
-  ex.command_id = command.command_id;
-  ex.segments = command.segments;
-  ex.command_end_time = command.segments.empty() ? t0 : command.segments.back().end_time;
-  ex.predicted_state = schedule.initial_state;
-  ex.predicted_time = t0;
   ex.last_pointing_error = core::PointingError(ex.target, now.state);
   out.commands.push_back(std::move(command));
   out.statuses.push_back(MakeStatus(id, ex, RequestState::kExecuting,
@@ -202,12 +206,6 @@ Outputs Executor::Continue(VehicleTrack& track, const Schedule& schedule, double
   Outputs out;
   if (e.first_torque_time < 0) e.first_torque_time = t0;
   Command command = MakeCommand(id, track, schedule, t0);
-  e.command_id = command.command_id;
-  e.segments = command.segments;
-  e.command_end_time = command.segments.empty() ? t0 : command.segments.back().end_time;
-  e.predicted_state = schedule.initial_state;
-  e.predicted_time = t0;
-  e.anchored = false;
   out.commands.push_back(std::move(command));
   out.statuses.push_back(MakeStatus(id, e, RequestState::kExecuting,
                                     "executing re-plan " + std::to_string(e.replans) + ": t_f = " +

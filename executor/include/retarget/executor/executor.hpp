@@ -194,6 +194,8 @@ class Executor {
                         double wall_time);
   StatusUpdate MakeStatus(const std::string& vehicle_id, const Execution& e, RequestState state,
                           std::string reason) const;
+  // Builds the command that executes `schedule` from `start_sim_time` and makes it the
+  // one the track's execution follows (prediction restarted from the plan's initial state).
   Command MakeCommand(const std::string& vehicle_id, VehicleTrack& track, const Schedule& schedule,
                       double start_sim_time);
 
