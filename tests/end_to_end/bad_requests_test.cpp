@@ -44,6 +44,12 @@ TEST(EndToEnd, BadRequestsAreRejectedWithReasonsAndAGoodOneStillCompletes) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   EXPECT_TRUE(rejected) << "duplicate id with different content not rejected";
+  // A bad request for the same vehicle while it executes is rejected and preempts nothing.
+  ASSERT_TRUE(system.WaitState("sc-c", 777, msg::RetargetState::EXECUTING, std::chrono::seconds(20)));
+  const std::uint64_t bad_while_moving = system.Send("sc-c", nan, 100.0);
+  const auto bad_final = system.WaitFinal("sc-c", bad_while_moving, std::chrono::seconds(10));
+  ASSERT_TRUE(bad_final);
+  EXPECT_EQ(bad_final->state(), msg::RetargetState::REJECTED) << Show(bad_final);
   bool completed = false;
   for (int i = 0; i < 1500 && !completed; ++i) {
     for (const auto& s : system.History("sc-c", 777).statuses) {

@@ -90,7 +90,7 @@ class System {
     StartPlant();
     StartPlanner();
     executor_ = Start("executor", RETARGET_PROCESS_EXECUTOR);
-    EXPECT_TRUE(requests_->WaitForReaders(2, std::chrono::seconds(10)));  // planner and executor
+    EXPECT_TRUE(requests_->WaitForReaders(1, std::chrono::seconds(10)));  // the planner
     for (const char* vehicle : {"sc-a", "sc-b", "sc-c", "sc-d"}) {
       EXPECT_TRUE(WaitTelemetry(vehicle, -1.0, std::chrono::seconds(10))) << "no telemetry from " << vehicle;
     }

@@ -76,11 +76,6 @@ ExecutorNode::ExecutorNode(dds::Participant& participant, const config::Fleet& f
         o.receive_durable_history = false;
         return o;
       }()),
-      requests_(participant, [] {
-        dds::ReaderOptions<msg::RetargetRequest> o;
-        o.receive_durable_history = false;
-        return o;
-      }()),
       commands_(participant),
       status_(participant),
       replans_(participant) {}
@@ -137,11 +132,6 @@ void ExecutorNode::Run(const std::function<bool()>& keep_running) {
   while (keep_running()) {
     const auto next = std::chrono::steady_clock::now() + period;
     const double now = dds::WallClockSeconds();
-    for (const msg::RetargetRequest& r : requests_.TakeAll()) {
-      if (r.replaces_request_id() == 0 && !executor::Executor::IsReplanId(r.request_id())) {
-        Publish(executor_.OnOperatorRequest(r.vehicle_id(), r.request_id(), now));
-      }
-    }
     for (const msg::Telemetry& t : telemetry_.TakeAll()) {
       executor::TelemetrySample sample;
       sample.vehicle_id = t.vehicle_id();
@@ -155,8 +145,13 @@ void ExecutorNode::Run(const std::function<bool()>& keep_running) {
     }
     for (const msg::RetargetStatus& s : statuses_.TakeAll()) {
       const std::string source = s.source();
-      if (source == "planner" && (s.state() == msg::RetargetState::PLAN_FAILED ||
-                                  s.state() == msg::RetargetState::REJECTED)) {
+      if (source == "planner" && s.state() == msg::RetargetState::RECEIVED &&
+          !executor::Executor::IsReplanId(s.request_id())) {
+        // A new operator request the planner accepted preempts the vehicle's running one
+        // (a rejected request never does).
+        Publish(executor_.OnOperatorRequest(s.vehicle_id(), s.request_id(), now));
+      } else if (source == "planner" && (s.state() == msg::RetargetState::PLAN_FAILED ||
+                                         s.state() == msg::RetargetState::REJECTED)) {
         Publish(executor_.OnPlannerFailure(s.vehicle_id(), s.request_id(), s.reason().to_string(), now));
       } else if (source == "plant_sim" && s.command_id() != 0 &&
                  (s.state() == msg::RetargetState::REJECTED || s.state() == msg::RetargetState::ABORTED)) {

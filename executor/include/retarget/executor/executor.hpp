@@ -128,7 +128,7 @@ class Executor {
   /// std::invalid_argument when the options are invalid.
   Executor(std::map<std::string, core::Vehicle> vehicles, ExecutorOptions options);
 
-  /// An operator request seen on the request topic: a vehicle executing another request is
+  /// An operator request the planner accepted: a vehicle executing another request is
   /// preempted (that request aborted, reason names the new one); the new request's
   /// schedule, planned from the current state, then takes over.
   Outputs OnOperatorRequest(const std::string& vehicle_id, std::uint64_t request_id, double wall_time);

@@ -2,9 +2,9 @@
 //
 // Reads:  retarget/schedule (TorqueSchedule, only those stamped after this executor
 //         started: it compares the planner's wall-clock stamp with its own), retarget/telemetry (Telemetry, with a requested deadline),
-//         retarget/status (RetargetStatus: the planner's failures of re-plans, the plant's
-//         refusals of commands), retarget/request (RetargetRequest: operator requests that
-//         preempt a running one).
+//         retarget/status (RetargetStatus: the planner's acceptance of a new operator
+//         request, which preempts the vehicle's running one; its failures of re-plans; the
+//         plant's refusals of commands).
 // Writes: retarget/command (TorqueCommand), retarget/status (source "executor": executing,
 //         completed, aborted), retarget/request (re-plans from the current state).
 #pragma once
@@ -46,7 +46,6 @@ class ExecutorNode {
   dds::Reader<msg::TorqueSchedule> schedules_;
   dds::Reader<msg::Telemetry> telemetry_;
   dds::Reader<msg::RetargetStatus> statuses_;
-  dds::Reader<msg::RetargetRequest> requests_;
   dds::Writer<msg::TorqueCommand> commands_;
   dds::Writer<msg::RetargetStatus> status_;
   dds::Writer<msg::RetargetRequest> replans_;
