@@ -1,4 +1,5 @@
-# Settings of the executor process (executor --config DIR reads DIR/executor.yaml).
+# Settings of the executor process (executor --config DIR reads DIR/executor.yaml). Every key is
+# declared in common/src/declared_settings.cpp (docs/SETTINGS.md); an unknown key is an error.
 # Times are in the vehicles' time unit unless they end in _s (wall-clock seconds).
 
 # Simulation time from the latest telemetry to the first torque of a plan from rest.
@@ -27,3 +28,10 @@ replan_timeout_s: 5.0
 prediction_step: 1.0e-3
 # Period of the executor's loop, wall s.
 loop_period_s: 0.002
+
+# Folder of the executor's durable state; "" = a per-user default ($RETARGET_STATE_DIR or
+# ~/.local/state/retarget). The option --state-dir overrides it.
+state_dir: ""
+retention:
+  # Finished requests remembered per vehicle; the oldest are dropped beyond this.
+  max_records: 64

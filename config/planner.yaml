@@ -1,4 +1,5 @@
-# Settings of the planner process (planner --config DIR reads DIR/planner.yaml).
+# Settings of the planner process (planner --config DIR reads DIR/planner.yaml). Every key is
+# declared in common/src/declared_settings.cpp (docs/SETTINGS.md); an unknown key is an error.
 # Times are in the vehicles' time unit unless they end in _s (wall-clock seconds).
 
 # Solves that may run at once (requests for different vehicles).
@@ -11,8 +12,6 @@ startup_settle_s: 1.0
 planning_lead_time: 0.3
 # A request "from rest" is refused while a joint rate exceeds this, rad/time.
 rest_rate_tolerance: 1.0e-3
-# Requests older than this (wall s) when they arrive are ignored: a durable backlog.
-max_request_age_s: 30
 
 solver:
   # Wall-time budget of one solve, ms.
@@ -22,3 +21,11 @@ solver:
   use_warm_start: true
   # Models A and B: also solve numerically to check the closed form (costs one solve).
   check_analytic_numerically: false
+
+# Folder of the planner's durable state; "" = a per-user default ($RETARGET_STATE_DIR or
+# ~/.local/state/retarget). The option --state-dir overrides it.
+state_dir: ""
+retention:
+  # Requests remembered per vehicle (for duplicates and restarts); the oldest answered ones
+  # are dropped beyond this.
+  max_records: 64

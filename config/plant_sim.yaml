@@ -1,4 +1,5 @@
-# Plant simulator settings (plant_sim process; read by retarget::sim::LoadPlantSimSettings).
+# Plant simulator settings (plant_sim process; read by retarget::sim::LoadPlantSimSettings). Every
+# key is declared in common/src/declared_settings.cpp (docs/SETTINGS.md); an unknown key is an error.
 # Times are in the vehicles' time unit (nondimensional for the paper's constants, s for SI).
 # Command-line options --real-time-factor and --duration override the keys below.
 

@@ -1,8 +1,11 @@
 #include "retarget/common/config.hpp"
+#include "retarget/common/settings_scheme.hpp"
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -13,40 +16,82 @@ namespace {
   throw ConfigError(origin + ": " + key + ": " + what);
 }
 
-// Walks a dotted path; returns an undefined node when any part is missing.
+// 1-based line of a node parsed from text, 0 when unknown.
+int LineOf(const YAML::Node& node) {
+  const YAML::Mark mark = node.Mark();
+  return mark.is_null() ? 0 : mark.line + 1;
+}
+
+// "FILE:LINE: KEY: what" (without the line when the node has none).
+[[noreturn]] void FailAt(const std::string& origin, const YAML::Node& node, const std::string& key,
+                         const std::string& what) {
+  const int line = LineOf(node);
+  throw ConfigError(origin + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + key + ": " + what);
+}
+
+// Walks a dotted path; returns an undefined node when any part is missing. Reads the tree
+// in place (const operator[] inserts nothing), so the nodes keep their line marks.
+YAML::Node Lookup(const YAML::Node& node, const std::vector<std::string>& parts, std::size_t i) {
+  if (i == parts.size()) return node;
+  if (!node.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+  const YAML::Node child = node[parts[i]];
+  if (!child.IsDefined()) return YAML::Node(YAML::NodeType::Undefined);
+  return Lookup(child, parts, i + 1);
+}
+
 YAML::Node Lookup(const YAML::Node& root, const std::string& key) {
-  YAML::Node node = YAML::Clone(root);
-  std::stringstream parts(key);
+  std::vector<std::string> parts;
+  std::stringstream in(key);
   std::string part;
-  while (std::getline(parts, part, '.')) {
-    if (!node.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
-    YAML::Node child = node[part];
-    if (!child.IsDefined()) return YAML::Node(YAML::NodeType::Undefined);
-    node = child;
-  }
-  return node;
+  while (std::getline(in, part, '.')) parts.push_back(part);
+  return Lookup(root, parts, 0);
 }
 
 template <typename T>
 T As(const YAML::Node& node, const std::string& origin, const std::string& key, const char* type) {
-  if (!node.IsScalar()) Fail(origin, key, std::string("expected ") + type);
+  if (!node.IsScalar()) FailAt(origin, node, key, std::string("expected ") + type);
   try {
     return node.as<T>();
   } catch (const YAML::Exception&) {
-    Fail(origin, key, std::string("expected ") + type + ", got '" + node.Scalar() + "'");
+    FailAt(origin, node, key, std::string("expected ") + type + ", got '" + node.Scalar() + "'");
   }
 }
 
 double FiniteDouble(const YAML::Node& node, const std::string& origin, const std::string& key) {
   const double v = As<double>(node, origin, key, "a number");
-  if (!std::isfinite(v)) Fail(origin, key, "must be finite, got '" + node.Scalar() + "'");
+  if (!std::isfinite(v)) FailAt(origin, node, key, "must be finite, got '" + node.Scalar() + "'");
   return v;
+}
+
+std::string JoinNames(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+// Every key of `map` must be one of `allowed`: an unknown (or repeated) key is an error
+// naming its line, with the closest allowed key when it looks like a typo.
+void CheckKeys(const YAML::Node& map, const std::vector<std::string>& allowed, const std::string& origin,
+               const std::string& prefix) {
+  std::set<std::string> seen;
+  for (auto it = map.begin(); it != map.end(); ++it) {
+    const YAML::Node key_node = it->first;
+    const std::string key = key_node.IsScalar() ? key_node.Scalar() : std::string("?");
+    const std::string path = prefix.empty() ? key : prefix + "." + key;
+    if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
+      const std::string guess = DidYouMean(key, allowed);
+      FailAt(origin, key_node, path,
+             "unknown key" + (guess.empty() ? std::string() : " (did you mean '" + guess + "'?)") +
+                 "; expected one of: " + JoinNames(allowed));
+    }
+    if (!seen.insert(key).second) FailAt(origin, key_node, path, "given twice");
+  }
 }
 
 double RequiredNumber(const YAML::Node& map, const std::string& name, const std::string& origin,
                       const std::string& prefix) {
   const std::string key = prefix + "." + name;
-  if (!map[name].IsDefined()) Fail(origin, key, "missing");
+  if (!map[name].IsDefined()) FailAt(origin, map, key, "missing");
   return FiniteDouble(map[name], origin, key);
 }
 
@@ -60,65 +105,120 @@ YAML::Node LoadFile(const std::string& path) {
   }
 }
 
+YAML::Node ParseText(const std::string& text, const std::string& origin) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError(origin + ": YAML syntax error: " + e.what());
+  }
+}
+
+const std::vector<std::string> kVehicleKeys = {"id", "model", "mass_properties", "links", "torque_limits",
+                                               "initial_state"};
+const std::vector<std::string> kMassKeys = {"I1", "I2", "I3", "I4"};
+const std::vector<std::string> kLinkKeys = {"m1", "L1", "r1", "Ic1", "m2", "r", "Ic2"};
+const std::vector<std::string> kLimitKeys = {"shoulder", "elbow"};
+
 VehicleConfig ParseVehicle(const YAML::Node& node, const std::string& origin, const std::string& prefix) {
-  if (!node.IsMap()) Fail(origin, prefix, "expected a map with id, model, mass_properties, torque_limits");
+  if (!node.IsMap()) {
+    FailAt(origin, node, prefix, "expected a map with id, model, mass_properties, torque_limits");
+  }
+  CheckKeys(node, kVehicleKeys, origin, prefix);
   VehicleConfig vc;
-  if (!node["id"].IsDefined()) Fail(origin, prefix + ".id", "missing");
+  if (!node["id"].IsDefined()) FailAt(origin, node, prefix + ".id", "missing");
   vc.id = As<std::string>(node["id"], origin, prefix + ".id", "a string");
-  if (vc.id.empty()) Fail(origin, prefix + ".id", "must not be empty");
-  if (!node["model"].IsDefined()) Fail(origin, prefix + ".model", "missing");
+  const std::string id_problem = VehicleIdProblem(vc.id);
+  if (!id_problem.empty()) FailAt(origin, node["id"], prefix + ".id", id_problem);
+  if (!node["model"].IsDefined()) FailAt(origin, node, prefix + ".model", "missing");
   const std::string model = As<std::string>(node["model"], origin, prefix + ".model", "a string");
   try {
     vc.vehicle.model = core::ParseModel(model);
   } catch (const std::invalid_argument& e) {
-    Fail(origin, prefix + ".model", e.what());
+    FailAt(origin, node["model"], prefix + ".model", e.what());
   }
   const YAML::Node mass = node["mass_properties"];
   const YAML::Node links = node["links"];
   if (mass.IsDefined() && links.IsDefined()) {
-    Fail(origin, prefix, "give either mass_properties or links, not both");
+    FailAt(origin, links, prefix, "give either mass_properties or links, not both");
   }
   if (mass.IsDefined()) {
     const std::string p = prefix + ".mass_properties";
-    if (!mass.IsMap()) Fail(origin, p, "expected a map {I1, I2, I3, I4}");
+    if (!mass.IsMap()) FailAt(origin, mass, p, "expected a map {I1, I2, I3, I4}");
+    CheckKeys(mass, kMassKeys, origin, p);
     vc.vehicle.mass.I1 = RequiredNumber(mass, "I1", origin, p);
     vc.vehicle.mass.I2 = RequiredNumber(mass, "I2", origin, p);
     vc.vehicle.mass.I3 = RequiredNumber(mass, "I3", origin, p);
     vc.vehicle.mass.I4 = RequiredNumber(mass, "I4", origin, p);
   } else if (links.IsDefined()) {
     const std::string p = prefix + ".links";
-    if (!links.IsMap()) Fail(origin, p, "expected a map {m1, L1, r1, Ic1, m2, r, Ic2}");
+    if (!links.IsMap()) FailAt(origin, links, p, "expected a map {m1, L1, r1, Ic1, m2, r, Ic2}");
+    CheckKeys(links, kLinkKeys, origin, p);
     vc.vehicle.mass = core::MassProperties::FromLinks(
         RequiredNumber(links, "m1", origin, p), RequiredNumber(links, "L1", origin, p),
         RequiredNumber(links, "r1", origin, p), RequiredNumber(links, "Ic1", origin, p),
         RequiredNumber(links, "m2", origin, p), RequiredNumber(links, "r", origin, p),
         RequiredNumber(links, "Ic2", origin, p));
   } else {
-    Fail(origin, prefix + ".mass_properties", "missing (or give links)");
+    FailAt(origin, node, prefix + ".mass_properties", "missing (or give links)");
   }
   try {
     vc.vehicle.mass.Validate();
   } catch (const std::invalid_argument& e) {
-    Fail(origin, prefix + (mass.IsDefined() ? ".mass_properties" : ".links"), e.what());
+    FailAt(origin, mass.IsDefined() ? mass : links, prefix + (mass.IsDefined() ? ".mass_properties" : ".links"),
+           e.what());
   }
+  // Required: a default limit would let a typo command a vehicle beyond its real limits.
   const YAML::Node limits = node["torque_limits"];
-  if (limits.IsDefined()) {
-    const std::string p = prefix + ".torque_limits";
-    if (!limits.IsMap()) Fail(origin, p, "expected a map {shoulder, elbow}");
-    vc.vehicle.torque_limit_1 = RequiredNumber(limits, "shoulder", origin, p);
-    vc.vehicle.torque_limit_2 = RequiredNumber(limits, "elbow", origin, p);
-    if (!(vc.vehicle.torque_limit_1 > 0)) Fail(origin, p + ".shoulder", "must be > 0");
-    if (!(vc.vehicle.torque_limit_2 > 0)) Fail(origin, p + ".elbow", "must be > 0");
+  const std::string lp = prefix + ".torque_limits";
+  if (!limits.IsDefined()) {
+    FailAt(origin, node, lp, "missing: every vehicle gives its limits {shoulder, elbow} (torque unit, > 0)");
   }
+  if (!limits.IsMap()) FailAt(origin, limits, lp, "expected a map {shoulder, elbow}");
+  CheckKeys(limits, kLimitKeys, origin, lp);
+  vc.vehicle.torque_limit_1 = RequiredNumber(limits, "shoulder", origin, lp);
+  vc.vehicle.torque_limit_2 = RequiredNumber(limits, "elbow", origin, lp);
+  if (!(vc.vehicle.torque_limit_1 > 0)) FailAt(origin, limits["shoulder"], lp + ".shoulder", "must be > 0");
+  if (!(vc.vehicle.torque_limit_2 > 0)) FailAt(origin, limits["elbow"], lp + ".elbow", "must be > 0");
   const YAML::Node x0 = node["initial_state"];
   if (x0.IsDefined()) {
     const std::string p = prefix + ".initial_state";
-    if (!x0.IsSequence() || x0.size() != 4) Fail(origin, p, "expected a list of 4 numbers [x1, x2, x3, x4]");
+    if (!x0.IsSequence() || x0.size() != 4) FailAt(origin, x0, p, "expected a list of 4 numbers [x1, x2, x3, x4]");
     for (std::size_t i = 0; i < 4; ++i) {
       vc.initial_state(static_cast<int>(i)) = FiniteDouble(x0[i], origin, p + "[" + std::to_string(i) + "]");
     }
+    // The locked joint of the one-axis models does not move (the simulator refuses it too).
+    if (vc.vehicle.model == core::Model::A && vc.initial_state(3) != 0.0) {
+      FailAt(origin, x0[3], p + "[3]", "model A locks the elbow: its rate x4 must be 0");
+    }
+    if (vc.vehicle.model == core::Model::B && vc.initial_state(1) != 0.0) {
+      FailAt(origin, x0[1], p + "[1]", "model B locks the shoulder: its rate x2 must be 0");
+    }
+  }
+  try {
+    vc.vehicle.Validate();
+  } catch (const std::invalid_argument& e) {
+    FailAt(origin, node, prefix, e.what());
   }
   return vc;
+}
+
+Fleet FleetFrom(const YAML::Node& root, const std::string& origin) {
+  if (!root.IsMap() || !root["vehicles"].IsDefined()) Fail(origin, "vehicles", "missing");
+  CheckKeys(root, {"vehicles"}, origin, "");
+  const YAML::Node list = root["vehicles"];
+  if (!list.IsSequence() || list.size() == 0) FailAt(origin, list, "vehicles", "expected a non-empty list");
+  Fleet fleet;
+  std::map<std::string, std::string> ids;  // id -> key of the vehicle that has it
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string prefix = "vehicles[" + std::to_string(i) + "]";
+    VehicleConfig vc = ParseVehicle(list[i], origin, prefix);
+    const auto [it, inserted] = ids.emplace(vc.id, prefix);
+    if (!inserted) {
+      FailAt(origin, list[i]["id"], prefix + ".id", "duplicate vehicle id '" + vc.id + "' (also " + it->second + ")");
+    }
+    fleet.vehicles.push_back(std::move(vc));
+  }
+  return fleet;
 }
 
 }  // namespace
@@ -130,30 +230,38 @@ const VehicleConfig* Fleet::Find(std::string_view id) const {
   return nullptr;
 }
 
-Fleet LoadFleet(const std::string& path) {
-  const YAML::Node root = LoadFile(path);
-  if (!root.IsMap() || !root["vehicles"].IsDefined()) Fail(path, "vehicles", "missing");
-  const YAML::Node list = root["vehicles"];
-  if (!list.IsSequence() || list.size() == 0) Fail(path, "vehicles", "expected a non-empty list");
-  Fleet fleet;
-  std::set<std::string> ids;
-  for (std::size_t i = 0; i < list.size(); ++i) {
-    const std::string prefix = "vehicles[" + std::to_string(i) + "]";
-    VehicleConfig vc = ParseVehicle(list[i], path, prefix);
-    if (!ids.insert(vc.id).second) Fail(path, prefix + ".id", "duplicate vehicle id '" + vc.id + "'");
-    fleet.vehicles.push_back(std::move(vc));
+std::string VehicleIdProblem(std::string_view id) {
+  if (id.empty()) return "must not be empty";
+  if (id.size() > kMaxVehicleIdLength) {
+    return "is " + std::to_string(id.size()) + " characters long; at most " + std::to_string(kMaxVehicleIdLength) +
+           " are allowed (the DDS key bound)";
   }
-  return fleet;
+  for (std::size_t i = 0; i < id.size(); ++i) {
+    const unsigned char c = static_cast<unsigned char>(id[i]);
+    if (c <= 0x20 || c >= 0x7f) {
+      return "character " + std::to_string(i + 1) +
+             " is not allowed: use printable ASCII without spaces (letters, digits, - _ . /)";
+    }
+  }
+  return "";
+}
+
+Fleet LoadFleet(const std::string& path) { return FleetFrom(LoadFile(path), path); }
+
+Fleet ParseFleet(const std::string& yaml_text, const std::string& origin) {
+  return FleetFrom(ParseText(yaml_text, origin), origin);
 }
 
 Settings::Settings() : root_(std::make_unique<YAML::Node>(YAML::NodeType::Map)) {}
 Settings::~Settings() = default;
+// Copies share the (never modified) tree: YAML::Clone would drop the line marks that the
+// declared-settings check reports.
 Settings::Settings(const Settings& other)
-    : origin_(other.origin_), root_(std::make_unique<YAML::Node>(YAML::Clone(*other.root_))) {}
+    : origin_(other.origin_), root_(std::make_unique<YAML::Node>(*other.root_)) {}
 Settings& Settings::operator=(const Settings& other) {
   if (this != &other) {
     origin_ = other.origin_;
-    root_ = std::make_unique<YAML::Node>(YAML::Clone(*other.root_));
+    root_ = std::make_unique<YAML::Node>(*other.root_);
   }
   return *this;
 }

@@ -2,6 +2,7 @@
 // usable as they are; bad values are refused naming the file and the key.
 #include "retarget/sim/plant_simulation.hpp"
 #include "retarget/sim/settings.hpp"
+#include "retarget/common/declared_settings.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -80,22 +81,54 @@ std::string ErrorOf(const std::string& yaml) {
   return "(no error)";
 }
 
-TEST(PlantSimSettingsTest, BadValuesNameFileAndKey) {
-  EXPECT_THAT(ErrorOf("real_time_factor: -1"), HasSubstr("plant_sim.yaml: real_time_factor: must be in"));
+TEST(PlantSimSettingsTest, BadValuesNameFileLineAndKey) {
+  EXPECT_EQ(ErrorOf("real_time_factor: -1"),
+            "plant_sim.yaml:1: real_time_factor: must be >= 1e-06, got -1 (declared range [1e-06, 1000000])");
   EXPECT_THAT(ErrorOf("telemetry: {rate_hz: fast}"),
-              HasSubstr("plant_sim.yaml: telemetry.rate_hz: expected a number, got 'fast'"));
+              HasSubstr("plant_sim.yaml:1: telemetry.rate_hz: expected a number, got 'fast'"));
   EXPECT_THAT(ErrorOf("integrator: {method: rk4}"),
-              HasSubstr("plant_sim.yaml: integrator.method: unknown integration method 'rk4'"));
+              HasSubstr("plant_sim.yaml:1: integrator.method: unknown value 'rk4'; expected one of: adams, bdf"));
   EXPECT_THAT(ErrorOf("integrator: {relative_tolerance: 0}"),
-              HasSubstr("plant_sim.yaml: integrator.relative_tolerance: must be in"));
+              HasSubstr("plant_sim.yaml:1: integrator.relative_tolerance: must be >= 1e-15, got 0"));
   EXPECT_THAT(ErrorOf("integrator: {max_steps_per_advance: 0}"),
-              HasSubstr("plant_sim.yaml: integrator.max_steps_per_advance: must be >= 1, got 0"));
-  EXPECT_THAT(ErrorOf("commands: {max_segments: 0}"),
-              HasSubstr("plant_sim.yaml: commands.max_segments: must be >= 1, got 0"));
-  EXPECT_THAT(ErrorOf("run: {duration_s: -2}"), HasSubstr("plant_sim.yaml: run.duration_s: must be in"));
+              HasSubstr("plant_sim.yaml:1: integrator.max_steps_per_advance: must be >= 1, got 0"));
+  EXPECT_THAT(ErrorOf("commands: {max_segments: 0}"), HasSubstr("plant_sim.yaml:1: commands.max_segments: must be >= 1, got 0"));
+  // The IDL bounds a command's segments to 64.
+  EXPECT_THAT(ErrorOf("commands: {max_segments: 65}"),
+              HasSubstr("plant_sim.yaml:1: commands.max_segments: must be <= 64, got 65"));
+  EXPECT_THAT(ErrorOf("run: {duration_s: -2}"), HasSubstr("plant_sim.yaml:1: run.duration_s: must be >= 0, got -2"));
   EXPECT_THAT(ErrorOf("as_fast_as_possible: maybe"),
-              HasSubstr("plant_sim.yaml: as_fast_as_possible: expected true or false"));
-  EXPECT_THAT(ErrorOf("fleet_file: ''"), HasSubstr("plant_sim.yaml: fleet_file: must not be empty"));
+              HasSubstr("plant_sim.yaml:1: as_fast_as_possible: expected true or false"));
+  EXPECT_THAT(ErrorOf("fleet_file: ''"), HasSubstr("plant_sim.yaml:1: fleet_file: must not be empty"));
+}
+
+TEST(PlantSimSettingsTest, UnknownKeysAreErrorsWithASuggestion) {
+  EXPECT_THAT(ErrorOf("real_time_factor: 2\ntelemetry:\n  rate: 20\n"),
+              HasSubstr("plant_sim.yaml:3: telemetry.rate: unknown setting (did you mean 'telemetry.rate_hz'?)"));
+  EXPECT_THAT(ErrorOf("integrator:\n  relative_tolerence: 1e-9\n"),
+              HasSubstr("plant_sim.yaml:2: integrator.relative_tolerence: unknown setting (did you mean "
+                        "'integrator.relative_tolerance'?)"));
+  EXPECT_THAT(ErrorOf("fleet: vehicles.yaml\n"), HasSubstr("plant_sim.yaml:1: fleet: unknown setting"));
+}
+
+// The loader reads every declared setting, and the struct's defaults are the declared ones.
+TEST(PlantSimSettingsTest, EveryDeclaredSettingIsReadAndTheDefaultsAgree) {
+  const config::SettingValues values = config::PlantSimScheme().Apply(config::Settings());
+  const PlantSimSettings loaded = LoadPlantSimSettings(values);
+  EXPECT_TRUE(values.Unread().empty()) << values.Unread().front() << " is declared but not read";
+  const PlantSimSettings defaults;
+  EXPECT_EQ(loaded.real_time_factor, defaults.real_time_factor);
+  EXPECT_EQ(loaded.as_fast_as_possible, defaults.as_fast_as_possible);
+  EXPECT_EQ(loaded.telemetry_rate_hz, defaults.telemetry_rate_hz);
+  EXPECT_EQ(loaded.integrator.method, defaults.integrator.method);
+  EXPECT_EQ(loaded.integrator.relative_tolerance, defaults.integrator.relative_tolerance);
+  EXPECT_EQ(loaded.integrator.absolute_tolerance, defaults.integrator.absolute_tolerance);
+  EXPECT_EQ(loaded.integrator.max_steps_per_advance, defaults.integrator.max_steps_per_advance);
+  EXPECT_EQ(loaded.integrator.max_step_size, defaults.integrator.max_step_size);
+  EXPECT_EQ(loaded.limits.max_segments, defaults.limits.max_segments);
+  EXPECT_EQ(loaded.limits.max_horizon, defaults.limits.max_horizon);
+  EXPECT_EQ(loaded.duration_s, defaults.duration_s);
+  EXPECT_EQ(loaded.fleet_file, defaults.fleet_file);
 }
 
 }  // namespace

@@ -5,8 +5,10 @@
 // must be > 0, got -1"), so a malformed config tells its author what to fix.
 #pragma once
 
+#include "retarget/common/settings_scheme.hpp"  // SettingsScheme, SettingValues: declared settings
 #include "retarget/core/dynamics.hpp"
 
+#include <cstddef>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -18,6 +20,14 @@ class Node;
 }
 
 namespace retarget::config {
+
+/// The longest vehicle id, in bytes: the IDL bounds vehicle_id to string<64> (a longer id
+/// cannot be serialised as a DDS key). Checked by the fleet loader and the CLI.
+inline constexpr std::size_t kMaxVehicleIdLength = 64;
+
+/// Why `id` cannot be a vehicle id ("" when it can): it must be 1..kMaxVehicleIdLength
+/// bytes of printable ASCII without spaces (letters, digits, punctuation such as - _ . /).
+std::string VehicleIdProblem(std::string_view id);
 
 /// A configuration file that cannot be read or holds a bad value. what() names file and key.
 class ConfigError : public std::runtime_error {
@@ -46,11 +56,19 @@ struct Fleet {
 ///       model: C                       # A, B, C or D
 ///       mass_properties: {I1: 0.25, I2: 0.25, I3: 1.0, I4: 0.375}
 ///         # or links: {m1, L1, r1, Ic1, m2, r, Ic2} (SI), see MassProperties::FromLinks
-///       torque_limits: {shoulder: 1.0, elbow: 1.0}   # torque unit, > 0
+///       torque_limits: {shoulder: 1.0, elbow: 1.0}   # required; torque unit, > 0
 ///       initial_state: [0, 0, 0, 0]    # optional; rad, rad/time
-/// Throws ConfigError naming file and key on a missing file, bad YAML, a missing or
-/// malformed key, an invalid vehicle (core::Vehicle::Validate) or a duplicate id.
+/// The fleet is checked as a whole, the same way in every process (they all load it with
+/// this function): no key outside the format above (an unknown key is an error naming file,
+/// line and key, with a did-you-mean), ids valid (VehicleIdProblem) and unique, every
+/// vehicle valid (core::Vehicle::Validate), torque limits given, the locked joint of models
+/// A (elbow) and B (shoulder) at rest in initial_state, every number finite.
+/// Throws ConfigError "FILE:LINE: KEY: what" (e.g. "vehicles.yaml:12:
+/// vehicles[2].torque_limts: unknown key (did you mean 'torque_limits'?)").
 Fleet LoadFleet(const std::string& path);
+
+/// LoadFleet on YAML text; `origin` names it in errors.
+Fleet ParseFleet(const std::string& yaml_text, const std::string& origin);
 
 /// A process's settings file, read by dotted key path ("telemetry.rate_hz").
 /// Getters return the fallback when the key is absent and throw ConfigError naming the key
@@ -80,6 +98,7 @@ class Settings {
   const std::string& origin() const { return origin_; }
 
  private:
+  friend class SettingsScheme;  // walks the file's keys (with their lines) to check them
   std::string origin_;
   std::unique_ptr<YAML::Node> root_;
 };

@@ -9,21 +9,22 @@
 
 namespace retarget::sim {
 
-/// Everything config/plant_sim.yaml sets; a key absent from the file keeps the default here.
+/// Everything config/plant_sim.yaml sets. The defaults here are those declared in
+/// config::PlantSimScheme() (tested); a key absent from the file takes the declared default.
 struct PlantSimSettings {
   /// Simulation time units per wall second (key real_time_factor), in (0, 1e6].
   double real_time_factor = 1.0;
   /// Never sleep: simulation time runs as fast as the CPU allows (key as_fast_as_possible).
   /// For benchmarks; a client cannot then time-tag commands against telemetry.
   bool as_fast_as_possible = false;
-  /// Telemetry samples per simulation time unit (key telemetry.rate_hz), in (0, 10000].
-  double telemetry_rate_hz = 100.0;
+  /// Telemetry samples per simulation time unit (key telemetry.rate_hz), in [1e-3, 10000].
+  double telemetry_rate_hz = 20.0;
   /// Keys integrator.method ("adams" | "bdf"), integrator.relative_tolerance,
   /// integrator.absolute_tolerance, integrator.max_steps_per_advance,
   /// integrator.max_step_size.
   IntegratorOptions integrator;
   /// Keys commands.max_segments, commands.max_horizon.
-  CommandLimits limits;
+  CommandLimits limits{64, 10000.0};
   /// Wall seconds after which the process exits by itself; 0 = until SIGINT/SIGTERM
   /// (key run.duration_s).
   double duration_s = 0.0;
@@ -31,8 +32,11 @@ struct PlantSimSettings {
   std::string fleet_file = "vehicles.yaml";
 };
 
-/// Reads the settings; absent keys keep their defaults. Throws config::ConfigError naming
-/// the file and key of a value of the wrong type or out of range.
+/// Reads the settings, checked against config::PlantSimScheme() (unknown keys, types,
+/// bounds); absent keys take the declared defaults. Throws config::ConfigError naming file,
+/// line and key.
 PlantSimSettings LoadPlantSimSettings(const config::Settings& settings);
+/// The same from values already checked (tests: SettingValues::Unread()).
+PlantSimSettings LoadPlantSimSettings(const config::SettingValues& values);
 
 }  // namespace retarget::sim

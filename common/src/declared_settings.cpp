@@ -1,0 +1,133 @@
+#include "retarget/common/declared_settings.hpp"
+
+#include <sstream>
+
+namespace retarget::config {
+
+// Units: "time unit" is the vehicles' time unit (the paper's nondimensional unit for its
+// constants, s for SI ones); "s" is wall-clock seconds.
+
+const SettingsScheme& PlannerScheme() {
+  static const SettingsScheme scheme =
+      SettingsScheme("planner.yaml", "Settings of the planner process (`planner --config DIR` reads DIR/planner.yaml).")
+          .Integer("worker_threads", 2, 1, 64, "threads", "Solves that may run at once (requests for different vehicles).")
+          .Number("startup_settle_s", 1.0, AtLeast(0), AtMost(60), "s",
+                  "Wall time to collect the answers (schedules, executor reports) seen before serving requests, "
+                  "so a restarted planner does not plan an answered request again.")
+          .Number("planning_lead_time", 0.3, Above(0), AtMost(1e3), "time unit",
+                  "A plan from the current state starts this long (simulation time) after the latest telemetry: "
+                  "it must cover the telemetry's age, the solve and the schedule's transit.")
+          .Number("rest_rate_tolerance", 1e-3, Above(0), AtMost(1e3), "rad/time unit",
+                  "A request \"from rest\" is refused while a joint rate exceeds this.")
+          .Number("solver.max_solve_time_ms", 2000.0, Above(0), AtMost(3.6e6), "ms", "Wall-time budget of one solve.")
+          .Number("solver.boundary_tolerance", 1e-8, AtLeast(1e-11), AtMost(1e-2), "-",
+                  "Largest boundary / transversality residual of an optimal plan (the paper reaches 1e-8); at "
+                  "least 10 times the planner's integration tolerance (1e-12).")
+          .Bool("solver.use_warm_start", true, "Start each solve from the nearest earlier solution of the same vehicle.")
+          .Bool("solver.check_analytic_numerically", false,
+                "Models A and B: also solve numerically to check the closed form (costs one solve).")
+          .String("state_dir", "", true,
+                  "Folder of the planner's durable state (request journal); empty: a per-user default.")
+          .Integer("retention.max_records", 64, 1, 1000000, "records per vehicle",
+                   "Requests remembered per vehicle (for duplicates and restarts); the oldest answered ones are "
+                   "dropped beyond this.");
+  return scheme;
+}
+
+const SettingsScheme& ExecutorScheme() {
+  static const SettingsScheme scheme =
+      SettingsScheme("executor.yaml",
+                     "Settings of the executor process (`executor --config DIR` reads DIR/executor.yaml).")
+          .Number("lead_time", 0.2, Above(0), AtMost(1e3), "time unit",
+                  "Simulation time from the latest telemetry to the first torque of a plan from rest.")
+          .Number("drift.angle_tolerance_rad", 1e-3, Above(0), AtMost(3.14159), "rad",
+                  "Re-plan from the measured state when a joint angle strays this far from the prediction.")
+          .Number("drift.rate_tolerance", 1e-2, Above(0), AtMost(1e3), "rad/time unit",
+                  "Re-plan from the measured state when a joint rate strays this far from the prediction.")
+          .Integer("max_replans", 8, 0, 1000, "re-plans", "Re-plans allowed per request before it is aborted.")
+          .Number("completion.pointing_tolerance_rad", 1e-4, Above(0), AtMost(3.14159), "rad",
+                  "Completed when, after the last torque, the pointing error is below this (and the rates below "
+                  "completion.rate_tolerance).")
+          .Number("completion.rate_tolerance", 1e-4, Above(0), AtMost(1e3), "rad/time unit",
+                  "Completed when, after the last torque, both joint rates are below this.")
+          .Number("completion.settle_time", 0.05, AtLeast(0), AtMost(1e3), "time unit",
+                  "Time allowed after the last torque to meet the completion tolerances before re-planning "
+                  "(or aborting).")
+          .Number("telemetry_timeout_s", 0.125, Above(0), AtMost(3600), "s",
+                  "Abort when an executing vehicle's telemetry is silent this long: 2.5 periods of the plant's "
+                  "20 Hz telemetry at real-time factor 1, so lost telemetry is reported within three periods.")
+          .Number("first_telemetry_timeout_s", 5.0, Above(0), AtMost(3600), "s",
+                  "A schedule for a vehicle whose telemetry has not been seen yet waits this long.")
+          .Number("replan_timeout_s", 5.0, Above(0), AtMost(3600), "s",
+                  "Abort when a re-plan is not answered within this time.")
+          .Number("prediction_step", 1e-3, AtLeast(1e-6), AtMost(1), "time unit",
+                  "RK4 step of the predicted trajectory.")
+          .Number("loop_period_s", 0.002, AtLeast(1e-4), AtMost(1), "s", "Period of the executor's loop.")
+          .String("state_dir", "", true,
+                  "Folder of the executor's durable state; empty: a per-user default.")
+          .Integer("retention.max_records", 64, 8, 1000000, "records per vehicle",
+                   "Finished requests remembered per vehicle; the oldest are dropped beyond this.");
+  return scheme;
+}
+
+const SettingsScheme& PlantSimScheme() {
+  static const SettingsScheme scheme =
+      SettingsScheme("plant_sim.yaml",
+                     "Plant simulator settings (`plant_sim --config DIR` reads DIR/plant_sim.yaml). The options "
+                     "--real-time-factor, --telemetry-rate-hz, --as-fast-as-possible and --duration override "
+                     "the keys of the same meaning.")
+          .Number("real_time_factor", 1.0, AtLeast(1e-6), AtMost(1e6), "time unit/s",
+                  "Simulation time units per wall second. 1 = real time; larger runs faster (tests use 5-50).")
+          .Bool("as_fast_as_possible", false,
+                "Never sleep: simulation time runs as fast as the CPU allows (benchmarks only: clients cannot "
+                "then time-tag commands against telemetry).")
+          .Number("telemetry.rate_hz", 20.0, AtLeast(1e-3), AtMost(1e4), "1/time unit",
+                  "Telemetry samples per simulation time unit, every vehicle (20 = every 0.05 time unit). The "
+                  "executor's telemetry_timeout_s (2.5 periods at real time) assumes 20.")
+          .Choice("integrator.method", "adams", {"adams", "bdf"},
+                  "adams: Adams-Moulton with fixed-point iteration (non-stiff; the right choice here). bdf: BDF "
+                  "with Newton, dense linear solver and the analytic Jacobian (cross-check).")
+          .Number("integrator.relative_tolerance", 1e-11, AtLeast(1e-15), AtMost(1e-2), "-",
+                  "CVODE relative tolerance; 1e-11 keeps the analytic slews of models A and B within 1e-9.")
+          .Number("integrator.absolute_tolerance", 1e-12, AtLeast(1e-300), AtMost(1), "rad, rad/time unit",
+                  "CVODE absolute tolerance on every state.")
+          .Integer("integrator.max_steps_per_advance", 1000000, 1, 2147483647, "steps",
+                   "Internal steps allowed in one advance between two stops before the vehicle is faulted.")
+          .Number("integrator.max_step_size", 0.0, AtLeast(0), kNoUpperBound, "time unit",
+                  "Largest internal step; 0 lets CVODE choose.")
+          .Integer("commands.max_segments", 64, 1, 64, "segments",
+                   "Segments in one TorqueCommand; more are refused (the IDL bounds the sequence to 64).")
+          .Number("commands.max_horizon", 10000.0, Above(0), kNoUpperBound, "time unit",
+                  "A command whose last segment ends later than now + max_horizon is refused: it was almost "
+                  "certainly written in another time base (e.g. wall-clock seconds).")
+          .Number("run.duration_s", 0.0, AtLeast(0), kNoUpperBound, "s",
+                  "Wall seconds after which the process exits by itself; 0 = until SIGINT/SIGTERM.")
+          .String("fleet_file", "vehicles.yaml", false,
+                  "Fleet file in the same config directory (vehicle ids, models, mass properties, initial states).");
+  return scheme;
+}
+
+std::vector<const SettingsScheme*> AllSchemes() { return {&PlannerScheme(), &ExecutorScheme(), &PlantSimScheme()}; }
+
+const SettingsScheme* SchemeOf(const std::string& file_name) {
+  for (const SettingsScheme* s : AllSchemes()) {
+    if (s->file_name() == file_name) return s;
+  }
+  return nullptr;
+}
+
+std::string SettingsReference() {
+  std::ostringstream out;
+  out << "# Settings reference\n\n"
+      << "Generated from the declarations in `common/src/declared_settings.cpp` (the single source of every\n"
+      << "setting's default, bounds, unit and description) by `build/common/retarget_settings_reference`;\n"
+      << "the test `common.declared_settings` fails when this file is out of date. A key that is not listed\n"
+      << "here is an error, naming file, line and key. Ranges: `[a, b]` includes its ends, `(a, b]` does not\n"
+      << "include a. \"time unit\" is the vehicles' time unit; \"s\" is wall-clock seconds.\n\n"
+      << "The fleet file (`vehicles.yaml`) has its own fixed format, documented in\n"
+      << "`common/include/retarget/common/config.hpp` (LoadFleet) and in the file itself.\n";
+  for (const SettingsScheme* s : AllSchemes()) out << "\n" << s->Reference();
+  return out.str();
+}
+
+}  // namespace retarget::config
