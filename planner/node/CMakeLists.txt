@@ -10,9 +10,17 @@ if(BUILD_TESTING)
   set_tests_properties(planner.service PROPERTIES LABELS unit TIMEOUT 120)
 endif()
 
-add_library(retarget_planner_node src/planner_node.cpp)
+add_library(retarget_planner_node src/planner_node.cpp src/planner_settings.cpp)
 target_include_directories(retarget_planner_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(retarget_planner_node PUBLIC retarget_planner_service retarget_dds)
 
 add_executable(planner ../main.cpp)
 target_link_libraries(planner PRIVATE retarget_planner_node CLI11::CLI11)
+
+if(BUILD_TESTING)
+  add_executable(retarget_planner_settings_test tests/planner_settings_test.cpp)
+  target_link_libraries(retarget_planner_settings_test PRIVATE retarget_planner_node GTest::gtest_main)
+  target_compile_definitions(retarget_planner_settings_test PRIVATE RETARGET_SOURCE_CONFIG_DIR="${RETARGET_CONFIG_DIR}")
+  add_test(NAME planner.settings COMMAND retarget_planner_settings_test)
+  set_tests_properties(planner.settings PROPERTIES LABELS unit TIMEOUT 60)
+endif()

@@ -42,26 +42,7 @@ msg::RetargetState ToMessageState(executor::RequestState state) {
 
 }  // namespace
 
-NodeOptions LoadNodeOptions(const config::Settings& s) {
-  NodeOptions o;
-  executor::ExecutorOptions& e = o.executor;
-  e.lead_time = s.GetDouble("lead_time", e.lead_time);
-  e.drift_angle_tolerance_rad = s.GetDouble("drift.angle_tolerance_rad", e.drift_angle_tolerance_rad);
-  e.drift_rate_tolerance = s.GetDouble("drift.rate_tolerance", e.drift_rate_tolerance);
-  e.max_replans = s.GetInt("max_replans", e.max_replans);
-  e.completion_pointing_tolerance_rad =
-      s.GetDouble("completion.pointing_tolerance_rad", e.completion_pointing_tolerance_rad);
-  e.completion_rate_tolerance = s.GetDouble("completion.rate_tolerance", e.completion_rate_tolerance);
-  e.settle_time = s.GetDouble("completion.settle_time", e.settle_time);
-  e.telemetry_timeout_s = s.GetDouble("telemetry_timeout_s", e.telemetry_timeout_s);
-  e.replan_timeout_s = s.GetDouble("replan_timeout_s", e.replan_timeout_s);
-  e.first_telemetry_timeout_s = s.GetDouble("first_telemetry_timeout_s", e.first_telemetry_timeout_s);
-  e.prediction_step = s.GetDouble("prediction_step", e.prediction_step);
-  o.loop_period_s = s.GetDoubleInRange("loop_period_s", o.loop_period_s, 1e-4, 1.0);
-  std::string error;
-  if (!e.IsValid(&error)) throw config::ConfigError(s.origin() + ": " + error);
-  return o;
-}
+// LoadNodeOptions: executor_settings.cpp.
 
 ExecutorNode::ExecutorNode(dds::Participant& participant, const config::Fleet& fleet, NodeOptions options)
     : options_(options),

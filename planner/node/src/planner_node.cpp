@@ -34,28 +34,7 @@ std::string Describe(const Request& r) {
 
 }  // namespace
 
-NodeOptions LoadNodeOptions(const config::Settings& s) {
-  NodeOptions o;
-  o.worker_threads = s.GetInt("worker_threads", o.worker_threads);
-  if (o.worker_threads < 1 || o.worker_threads > 64) {
-    throw config::ConfigError(s.origin() + ": worker_threads: must be in [1, 64]");
-  }
-  o.startup_settle_s = s.GetDoubleInRange("startup_settle_s", o.startup_settle_s, 0.0, 60.0);
-  o.service.planning_lead_time =
-      s.GetDoubleInRange("planning_lead_time", o.service.planning_lead_time, 1e-6, 1e6);
-  o.service.rest_rate_tolerance =
-      s.GetDoubleInRange("rest_rate_tolerance", o.service.rest_rate_tolerance, 1e-12, 1e3);
-  o.service.max_request_age_s = s.GetDouble("max_request_age_s", o.service.max_request_age_s);
-  o.planner.max_solve_time_ms = s.GetDouble("solver.max_solve_time_ms", o.planner.max_solve_time_ms);
-  o.planner.boundary_tolerance = s.GetDouble("solver.boundary_tolerance", o.planner.boundary_tolerance);
-  o.planner.use_warm_start = s.GetBool("solver.use_warm_start", o.planner.use_warm_start);
-  o.planner.check_analytic_numerically =
-      s.GetBool("solver.check_analytic_numerically", o.planner.check_analytic_numerically);
-  std::string error;
-  if (!o.planner.IsValid(&error)) throw config::ConfigError(s.origin() + ": solver: " + error);
-  if (!o.service.IsValid(&error)) throw config::ConfigError(s.origin() + ": " + error);
-  return o;
-}
+// LoadNodeOptions: planner_settings.cpp.
 
 PlannerNode::PlannerNode(dds::Participant& participant, config::Fleet fleet, NodeOptions options)
     : options_(options),

@@ -26,8 +26,12 @@ struct NodeOptions {
   double loop_period_s = 0.002;
 };
 
-/// Reads NodeOptions from a settings file; throws config::ConfigError naming the key.
+/// Reads NodeOptions from executor.yaml, checked against config::ExecutorScheme() (unknown
+/// keys, types, bounds; absent keys take the declared defaults); throws config::ConfigError
+/// naming file, line and key. Defined in executor_settings.cpp.
 NodeOptions LoadNodeOptions(const config::Settings& settings);
+/// The same from values already checked (tests: SettingValues::Unread()).
+NodeOptions NodeOptionsFrom(const config::SettingValues& values);
 
 class ExecutorNode {
  public:

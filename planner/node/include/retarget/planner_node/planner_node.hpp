@@ -32,8 +32,12 @@ struct NodeOptions {
   planner::PlannerOptions planner;
 };
 
-/// Reads NodeOptions from a settings file; throws config::ConfigError naming the key.
+/// Reads NodeOptions from planner.yaml, checked against config::PlannerScheme() (unknown
+/// keys, types, bounds; absent keys take the declared defaults); throws config::ConfigError
+/// naming file, line and key. Defined in planner_settings.cpp.
 NodeOptions LoadNodeOptions(const config::Settings& settings);
+/// The same from values already checked (tests: SettingValues::Unread()).
+NodeOptions NodeOptionsFrom(const config::SettingValues& values);
 
 class PlannerNode {
  public:

@@ -1,0 +1,32 @@
+// executor.yaml -> NodeOptions. Every setting, its default and its bounds are declared in
+// common/src/declared_settings.cpp (ExecutorScheme); this only maps them to the fields.
+#include "retarget/common/declared_settings.hpp"
+#include "retarget/executor_node/executor_node.hpp"
+
+namespace retarget::executor_node {
+
+NodeOptions NodeOptionsFrom(const config::SettingValues& v) {
+  NodeOptions o;
+  executor::ExecutorOptions& e = o.executor;
+  e.lead_time = v.Number("lead_time");
+  e.drift_angle_tolerance_rad = v.Number("drift.angle_tolerance_rad");
+  e.drift_rate_tolerance = v.Number("drift.rate_tolerance");
+  e.max_replans = v.Integer("max_replans");
+  e.completion_pointing_tolerance_rad = v.Number("completion.pointing_tolerance_rad");
+  e.completion_rate_tolerance = v.Number("completion.rate_tolerance");
+  e.settle_time = v.Number("completion.settle_time");
+  e.telemetry_timeout_s = v.Number("telemetry_timeout_s");
+  e.replan_timeout_s = v.Number("replan_timeout_s");
+  e.first_telemetry_timeout_s = v.Number("first_telemetry_timeout_s");
+  e.prediction_step = v.Number("prediction_step");
+  o.loop_period_s = v.Number("loop_period_s");
+  std::string error;
+  if (!e.IsValid(&error)) throw config::ConfigError(v.origin() + ": " + error);
+  return o;
+}
+
+NodeOptions LoadNodeOptions(const config::Settings& s) {
+  return NodeOptionsFrom(config::ExecutorScheme().Apply(s));
+}
+
+}  // namespace retarget::executor_node

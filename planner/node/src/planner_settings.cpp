@@ -1,0 +1,28 @@
+// planner.yaml -> NodeOptions. Every setting, its default and its bounds are declared in
+// common/src/declared_settings.cpp (PlannerScheme); this only maps them to the fields.
+#include "retarget/common/declared_settings.hpp"
+#include "retarget/planner_node/planner_node.hpp"
+
+namespace retarget::planner_node {
+
+NodeOptions NodeOptionsFrom(const config::SettingValues& v) {
+  NodeOptions o;
+  o.worker_threads = v.Integer("worker_threads");
+  o.startup_settle_s = v.Number("startup_settle_s");
+  o.service.planning_lead_time = v.Number("planning_lead_time");
+  o.service.rest_rate_tolerance = v.Number("rest_rate_tolerance");
+  o.planner.max_solve_time_ms = v.Number("solver.max_solve_time_ms");
+  o.planner.boundary_tolerance = v.Number("solver.boundary_tolerance");
+  o.planner.use_warm_start = v.Bool("solver.use_warm_start");
+  o.planner.check_analytic_numerically = v.Bool("solver.check_analytic_numerically");
+  std::string error;
+  if (!o.planner.IsValid(&error)) v.Fail("solver", error);
+  if (!o.service.IsValid(&error)) throw config::ConfigError(v.origin() + ": " + error);
+  return o;
+}
+
+NodeOptions LoadNodeOptions(const config::Settings& s) {
+  return NodeOptionsFrom(config::PlannerScheme().Apply(s));
+}
+
+}  // namespace retarget::planner_node
