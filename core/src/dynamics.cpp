@@ -239,6 +239,10 @@ double Target::InverseDistance() const { return std::isinf(distance) ? 0.0 : 1.0
 
 void Target::Validate() const {
   if (!std::isfinite(angle_rad)) ThrowInvalid("target angle is not finite: " + Num(angle_rad));
+  if (std::abs(angle_rad) > kMaxTargetAngleMagnitudeRad) {
+    ThrowInvalid("target angle " + Num(angle_rad) + " rad is too large to wrap meaningfully: |Psi| must be <= " +
+                 Num(kMaxTargetAngleMagnitudeRad) + " rad");
+  }
   if (std::isnan(distance) || !(distance > 1.0)) {
     ThrowInvalid("target distance R must be > 1 (in units of L1) or infinity, got " + Num(distance));
   }

@@ -285,6 +285,25 @@ TEST(Target, RejectsBadTargets) {
   EXPECT_NO_THROW((Target{-7.0, 1.5}.Validate()));
 }
 
+// |Psi| beyond 1e6 rad: wrapping it would fly a meaningless angle (1e300 deg became 29.1 deg).
+TEST(Target, RejectsAnglesTooLargeToWrap) {
+  const double big = 1e300 * kPi / 180.0;
+  try {
+    Target{big, 10.0}.Validate();
+    FAIL() << "accepted Psi = 1e300 deg";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("too large to wrap meaningfully: |Psi| must be <= 1000000 rad"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW((Target{-1.0000001e6, 10.0}.Validate()), std::invalid_argument);
+  EXPECT_NO_THROW((Target{kMaxTargetAngleMagnitudeRad, 10.0}.Validate()));
+  EXPECT_NO_THROW((Target{-kMaxTargetAngleMagnitudeRad, std::numeric_limits<double>::infinity()}.Validate()));
+  // At the bound the wrap still keeps the angle to far better than any pointing tolerance.
+  const double psi = 0.3 + 2 * kPi * 159154.0;  // about 1e6 rad
+  EXPECT_NEAR(WrapAngle(psi), 0.3, 1e-9);
+}
+
 TEST(Angles, WrapToShorterTurn) {
   EXPECT_NEAR(WrapAngle(3 * kPi / 2), -kPi / 2, 1e-15);
   EXPECT_NEAR(WrapAngle(-3 * kPi / 2), kPi / 2, 1e-15);

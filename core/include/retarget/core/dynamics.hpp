@@ -112,6 +112,12 @@ double KineticEnergy(const MassProperties& mass, const State& x);
 /// (conserved in model C when u1 = 0, whatever u2 does).
 double ShoulderAngularMomentum(const MassProperties& mass, const State& x);
 
+/// Largest |Psi| accepted, rad (about 159 000 turns). Psi is wrapped to the shorter turn,
+/// and wrapping a larger double loses the digits that matter: at 1e6 rad the spacing of
+/// doubles is 1.2e-10 rad, far below every pointing tolerance, while at 1e300 deg nothing of
+/// the intended angle is left (it was flown as 29.1 deg). Target::Validate refuses more.
+inline constexpr double kMaxTargetAngleMagnitudeRad = 1e6;
+
 /// A target: angle Psi (rad) seen from the shoulder and distance R in units of L1.
 /// R = +infinity is a pure direction.
 struct Target {
@@ -120,7 +126,8 @@ struct Target {
 
   /// 1 / R, 0 for a pure direction.
   double InverseDistance() const;
-  /// Throws std::invalid_argument unless the angle is finite and R > 1 (R may be +inf).
+  /// Throws std::invalid_argument unless the angle is finite with |Psi| <=
+  /// kMaxTargetAngleMagnitudeRad and R > 1 (R may be +inf).
   void Validate() const;
 };
 
