@@ -245,6 +245,11 @@ bool PlannerOptions::IsValid(std::string* error) const {
     return fail("warm_start_max_angle_rad must be in [0, 2 pi], got " +
                 Num(warm_start_max_angle_rad));
   }
+  // Not tied to boundary_tolerance (a config may tighten that alone): a merge that spoils a
+  // plan is caught by the verification of the merged schedule (planner.hpp).
+  if (!in(min_segment_duration, 1e-15, 1e-6)) {
+    return fail("min_segment_duration must be in [1e-15, 1e-6], got " + Num(min_segment_duration));
+  }
   if (trajectory_samples < 0 || trajectory_samples > 1000000) {
     return fail("trajectory_samples must be in [0, 1e6], got " + std::to_string(trajectory_samples));
   }
@@ -276,6 +281,75 @@ AnalyticSlew SolveOneAxisAnalytic(const PlanningProblem& problem) {
   return best;
 }
 
+bool MergeShortArcs(double min_duration, double final_time, double* u1_initial,
+                    double* u2_initial, std::vector<double>* u1_switch_times,
+                    std::vector<double>* u2_switch_times) {
+  struct Boundary {
+    double time;
+    int flips[2];  // switches of u1, u2 at this time, mod 2
+  };
+  std::vector<double>* lists[2] = {u1_switch_times, u2_switch_times};
+  double* initial[2] = {u1_initial, u2_initial};
+  std::vector<std::pair<double, int>> all;
+  for (int c = 0; c < 2; ++c) {
+    for (double t : *lists[c]) all.emplace_back(t, c);
+  }
+  std::stable_sort(all.begin(), all.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<Boundary> b;
+  for (const auto& [t, c] : all) {
+    if (b.empty() || b.back().time != t) b.push_back({t, {0, 0}});
+    b.back().flips[c] ^= 1;
+  }
+  bool changed = false;
+  auto drop_empty = [&]() {
+    const std::size_t before = b.size();
+    b.erase(std::remove_if(b.begin(), b.end(),
+                           [](const Boundary& x) { return x.flips[0] == 0 && x.flips[1] == 0; }),
+            b.end());
+    changed = changed || b.size() != before;
+  };
+  drop_empty();  // exactly coincident switches of one control
+  while (!b.empty()) {
+    // Arc j runs from boundary j - 1 (0 for j = 0) to boundary j (t_f for j = b.size()).
+    std::size_t shortest = 0;
+    double shortest_length = std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j <= b.size(); ++j) {
+      const double from = j == 0 ? 0.0 : b[j - 1].time;
+      const double to = j == b.size() ? final_time : b[j].time;
+      if (to - from < shortest_length) {
+        shortest_length = to - from;
+        shortest = j;
+      }
+    }
+    if (!(shortest_length < min_duration)) break;
+    changed = true;
+    if (shortest == 0) {  // [0, t): its switches move to 0
+      for (int c = 0; c < 2; ++c) {
+        if (b[0].flips[c]) *initial[c] = -*initial[c];
+      }
+      b.erase(b.begin());
+    } else if (shortest == b.size()) {  // [t, t_f): its switches are dropped
+      b.pop_back();
+    } else {  // [a, z): both ends at the midpoint
+      Boundary& a = b[shortest - 1];
+      const Boundary& z = b[shortest];
+      a.time = 0.5 * (a.time + z.time);
+      for (int c = 0; c < 2; ++c) a.flips[c] ^= z.flips[c];
+      b.erase(b.begin() + static_cast<std::ptrdiff_t>(shortest));
+      drop_empty();
+    }
+  }
+  if (!changed) return false;
+  for (int c = 0; c < 2; ++c) {
+    lists[c]->clear();
+    for (const Boundary& x : b) {
+      if (x.flips[c]) lists[c]->push_back(x.time);
+    }
+  }
+  return true;
+}
+
 // ------------------------------------------------------------------------------------------
 namespace {
 
@@ -297,13 +371,67 @@ bool Drives(Model model, int control) {
   return true;
 }
 
+// The short-arc rule (MergeShortArcs, planner.hpp) on an extremal's schedule: its switches
+// as the two lists of PlanSummary, merged, and back (at one time u1's switch before u2's).
+// Returns whether the schedule changed (the trajectory is then stale: see the next function).
+bool MergeShortArcsOfSchedule(double tol, Extremal* e) {
+  double u1 = e->structure.initial_control(0), u2 = e->structure.initial_control(1);
+  std::vector<double> t1, t2;
+  for (std::size_t k = 0; k < e->switch_times.size(); ++k) {
+    (e->structure.switch_controls[k] == 0 ? t1 : t2).push_back(e->switch_times[k]);
+  }
+  if (!MergeShortArcs(tol, e->final_time, &u1, &u2, &t1, &t2)) return false;
+  e->structure.initial_control = core::Control(u1, u2);
+  e->structure.switch_controls.clear();
+  e->switch_times.clear();
+  std::size_t i1 = 0, i2 = 0;
+  while (i1 < t1.size() || i2 < t2.size()) {
+    const bool first = i2 == t2.size() || (i1 < t1.size() && t1[i1] <= t2[i2]);
+    e->structure.switch_controls.push_back(first ? 0 : 1);
+    e->switch_times.push_back(first ? t1[i1++] : t2[i2++]);
+  }
+  return true;
+}
+
+// Applies the short-arc rule to `e` and, when it changed the schedule, re-integrates it
+// (dense output, at the extremal's own tolerance) so that what is verified and published is
+// the merged schedule. False (with *why) when that integration fails.
+bool MergeShortArcsAndReintegrate(const ShootingProblem& P, const PlannerOptions& o,
+                                  Extremal* e, std::string* why) {
+  if (!MergeShortArcsOfSchedule(o.min_segment_duration, e)) return true;
+  // The structured system's Jacobian (a warm start's Broyden start) was for the old
+  // unknowns (their number or order changed).
+  e->jacobian.resize(0, 0);
+  e->origin += " (arcs < " + Num(o.min_segment_duration, 3) + " merged)";
+  std::vector<ScheduledSwitch> schedule;
+  for (std::size_t k = 0; k < e->switch_times.size(); ++k) {
+    schedule.push_back({e->switch_times[k], e->structure.switch_controls[k]});
+  }
+  const double tolerance = e->tolerance > 0.0 ? e->tolerance : o.integration_tolerance;
+  e->trajectory = IntegrateScheduled(P.vehicle, P.initial_state, e->initial_costate,
+                                     e->structure.initial_control, schedule, e->final_time,
+                                     tolerance, 20000, true);
+  if (!e->trajectory.ok) {
+    *why = "integration of the schedule with short arcs merged failed: " + e->trajectory.failure;
+    return false;
+  }
+  return true;
+}
+
 // Checks every necessary condition on the extremal's own dense trajectory (the schedule
-// that will be published): residuals of (11), (12), (22), (23); |H| along the trajectory;
-// the controls against the signs of the switching functions (18); singular arcs (21);
-// pointing at (not away from) the target.
-Verified Verify(const ShootingProblem& P, const Extremal& e, const PlannerOptions& o) {
+// that will be published, after MergeShortArcsAndReintegrate): residuals of (11), (12),
+// (22), (23); |H| along the trajectory; the controls against the signs of the switching
+// functions (18); singular arcs (21); pointing at (not away from) the target.
+Verified Verify(const ShootingProblem& P, const Extremal& candidate, const PlannerOptions& o) {
   Verified v;
-  v.extremal = e;
+  v.extremal = candidate;
+  std::string merge_failure;
+  if (!MergeShortArcsAndReintegrate(P, o, &v.extremal, &merge_failure)) {
+    v.status = PlanStatus::kNotConverged;
+    v.message = merge_failure;
+    return v;
+  }
+  const Extremal& e = v.extremal;
   const core::Vehicle& vehicle = P.vehicle;
   const ScheduledTrajectory& traj = e.trajectory;
   if (!traj.ok || traj.pieces.empty()) {
@@ -739,7 +867,8 @@ void FillSummary(const Frame& frame, const Verified& v, const PlannerOptions& o,
     (e.structure.switch_controls[k] == 0 ? s->u1_switch_times : s->u2_switch_times)
         .push_back(e.switch_times[k]);
   }
-  // Segments: constant controls between consecutive distinct switching times.
+  // Segments: constant controls between consecutive distinct switching times. Verify merged
+  // every arc shorter than min_segment_duration (MergeShortArcs), so none is shorter here.
   s->segments.clear();
   core::Control u = e.structure.initial_control;
   double start = 0.0;

@@ -8,7 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <regex>
@@ -64,6 +66,15 @@ void ExpectNecessaryConditions(const PlanningProblem& p, const PlanSummary& s) {
   ASSERT_TRUE(traj.ok) << traj.failure;
   std::vector<double> u1, u2;
   for (const SwitchEvent& e : traj.switches) (e.control == 0 ? u1 : u2).push_back(e.time);
+  // The published schedule has its arcs shorter than min_segment_duration merged (the rule
+  // of PlanSummary::segments): so, for the comparison, has the event-located one.
+  double u1_initial = traj.initial_control(0), u2_initial = traj.initial_control(1);
+  MergeShortArcs(PlannerOptions().min_segment_duration, s.final_time, &u1_initial, &u2_initial,
+                 &u1, &u2);
+  if (p.vehicle.model == Model::C || p.vehicle.model == Model::D) {
+    EXPECT_EQ(u1_initial, s.u1_initial) << s.FullReport();
+    EXPECT_EQ(u2_initial, s.u2_initial) << s.FullReport();
+  }
   ASSERT_EQ(u1.size(), s.u1_switch_times.size()) << s.FullReport();
   ASSERT_EQ(u2.size(), s.u2_switch_times.size()) << s.FullReport();
   for (std::size_t k = 0; k < u1.size(); ++k) EXPECT_NEAR(u1[k], s.u1_switch_times[k], 1e-8);
@@ -524,6 +535,169 @@ TEST(Reports, BriefAndFullReportsNameTheEssentials) {
   ASSERT_FALSE(s.trajectory.empty());
   EXPECT_NEAR(s.trajectory.back().time, s.final_time, 1e-15);
   for (const TrajectorySample& sample : s.trajectory) EXPECT_NEAR(sample.hamiltonian, 0.0, 1e-7);
+}
+
+// ---------------------------------------------------------------------------------------------
+// No degenerate segments (issue 7): switching times closer than min_segment_duration are
+// merged by the rule of PlanSummary::segments, before verification.
+
+// The schedule's shape: contiguous segments from exactly 0 to exactly t_f, none shorter than
+// `tol`, and the switch lists describing exactly these segments (every interior boundary is
+// a switching time of u1 or u2 or both, every switching time is an interior boundary, and
+// the controls flip there and only there). Returns the shortest segment.
+double ExpectWellFormedSchedule(const PlanSummary& s, double tol) {
+  EXPECT_FALSE(s.segments.empty()) << s.FullReport();
+  if (s.segments.empty()) return 0.0;
+  double shortest = kInf;
+  EXPECT_EQ(s.segments.front().start_time, 0.0);
+  EXPECT_EQ(s.segments.back().end_time, s.final_time);
+  double u1 = s.u1_initial, u2 = s.u2_initial;
+  std::size_t i1 = 0, i2 = 0;
+  for (std::size_t k = 0; k < s.segments.size(); ++k) {
+    const core::TorqueSegment& g = s.segments[k];
+    shortest = std::min(shortest, g.end_time - g.start_time);
+    EXPECT_GE(g.end_time - g.start_time, tol) << "segment " << k << "\n" << s.FullReport();
+    if (k > 0) {
+      EXPECT_EQ(g.start_time, s.segments[k - 1].end_time) << "segment " << k;
+      // The boundary at g.start_time: the switches listed there, and nothing else.
+      bool any = false;
+      while (i1 < s.u1_switch_times.size() && s.u1_switch_times[i1] == g.start_time) {
+        u1 = -u1;
+        ++i1;
+        any = true;
+      }
+      while (i2 < s.u2_switch_times.size() && s.u2_switch_times[i2] == g.start_time) {
+        u2 = -u2;
+        ++i2;
+        any = true;
+      }
+      EXPECT_TRUE(any) << "boundary " << g.start_time << " is no listed switching time";
+    }
+    EXPECT_EQ(g.u1, u1) << "segment " << k << "\n" << s.FullReport();
+    EXPECT_EQ(g.u2, u2) << "segment " << k << "\n" << s.FullReport();
+  }
+  EXPECT_EQ(i1, s.u1_switch_times.size()) << "a u1 switch is no segment boundary\n" << s.FullReport();
+  EXPECT_EQ(i2, s.u2_switch_times.size()) << "a u2 switch is no segment boundary\n" << s.FullReport();
+  return shortest;
+}
+
+TEST(DegenerateSegments, TheMergeRuleCaseByCase) {
+  const double tol = 1e-3;
+  struct Schedule {
+    double u1 = 1.0, u2 = -1.0;
+    std::vector<double> t1, t2;
+  };
+  auto merged = [&](Schedule s, double tf = 2.0) {
+    MergeShortArcs(tol, tf, &s.u1, &s.u2, &s.t1, &s.t2);
+    return s;
+  };
+  // Nothing shorter than tol: unchanged, and reported so.
+  {
+    Schedule s{1.0, -1.0, {0.5, 1.5}, {1.0}};
+    EXPECT_FALSE(MergeShortArcs(tol, 2.0, &s.u1, &s.u2, &s.t1, &s.t2));
+    EXPECT_EQ(s.t1, (std::vector<double>{0.5, 1.5}));
+    EXPECT_EQ(s.t2, (std::vector<double>{1.0}));
+  }
+  // Two switches of one control closer than tol cancel out.
+  {
+    const Schedule s = merged({1.0, -1.0, {0.5, 0.5 + 0.4 * tol, 1.5}, {1.0}});
+    EXPECT_EQ(s.t1, (std::vector<double>{1.5}));
+    EXPECT_EQ(s.t2, (std::vector<double>{1.0}));
+    EXPECT_EQ(s.u1, 1.0);
+  }
+  // A switch of u1 and one of u2 closer than tol: one time, the midpoint, in both lists.
+  {
+    const Schedule s = merged({1.0, -1.0, {1.0}, {1.0 + 0.5 * tol}});
+    ASSERT_EQ(s.t1.size(), 1u);
+    ASSERT_EQ(s.t2.size(), 1u);
+    EXPECT_EQ(s.t1[0], s.t2[0]);
+    EXPECT_DOUBLE_EQ(s.t1[0], 1.0 + 0.25 * tol);
+  }
+  // Within tol of 0: the switch moves to 0 (it flips the initial control); of t_f: dropped.
+  {
+    const Schedule s = merged({1.0, -1.0, {0.3 * tol, 1.0}, {2.0 - 0.3 * tol}});
+    EXPECT_EQ(s.u1, -1.0);
+    EXPECT_EQ(s.u2, -1.0);
+    EXPECT_EQ(s.t1, (std::vector<double>{1.0}));
+    EXPECT_TRUE(s.t2.empty());
+  }
+  // A chain u1, u2, u1 each 0.6 tol apart: the shortest arc first, until none is short; the
+  // u1 pair cancels, u2 stays (at 1 + 0.75 tol).
+  {
+    const Schedule s = merged({1.0, -1.0, {1.0, 1.0 + 1.2 * tol}, {1.0 + 0.6 * tol}});
+    EXPECT_TRUE(s.t1.empty());
+    ASSERT_EQ(s.t2.size(), 1u);
+    EXPECT_NEAR(s.t2[0], 1.0 + 0.75 * tol, 1e-12);
+  }
+  // A plan shorter than tol keeps one arc.
+  {
+    const Schedule s = merged({1.0, -1.0, {0.2 * tol}, {0.5 * tol}}, 0.8 * tol);
+    EXPECT_TRUE(s.t1.empty());
+    EXPECT_TRUE(s.t2.empty());
+  }
+}
+
+TEST(DegenerateSegments, SimultaneousSwitchesOfModelDGiveOneBoundary) {
+  // Model D switches u1 and u2 at one instant; Newton left them 2.8e-17 apart, a segment
+  // that became empty once anchored at simulation time ~139 (the plant refused it).
+  PlanningProblem p = Problem(Model::D, 64.5413032937191);
+  p.initial_state << 0.8001077851375924, 0.0, -0.21205480425326995, 0.0;
+  const PlannerOptions options;
+  ASSERT_EQ(options.min_segment_duration, 1e-10);
+  const PlanSummary s = Solve(p, options);
+  ExpectNecessaryConditions(p, s);
+  ExpectWellFormedSchedule(s, options.min_segment_duration);
+  EXPECT_NEAR(s.final_time, 0.44707594386953547, 1e-10) << s.FullReport();
+  ASSERT_EQ(s.u1_switch_times.size(), 1u) << s.FullReport();
+  ASSERT_EQ(s.u2_switch_times.size(), 1u) << s.FullReport();
+  EXPECT_EQ(s.u1_switch_times[0], s.u2_switch_times[0]);  // put at one time
+  ASSERT_EQ(s.segments.size(), 2u) << s.FullReport();
+  EXPECT_NE(s.method.find("merged"), std::string::npos) << s.method;
+  // Anchored where it failed, and much later, every segment stays non-empty.
+  for (double anchor : {139.0, 1e4}) {
+    for (const core::TorqueSegment& g : s.segments) {
+      EXPECT_GT(g.end_time + anchor, g.start_time + anchor) << "anchored at " << anchor;
+    }
+  }
+  // The option is checked and named.
+  for (double bad : {0.0, -1e-10, 1e-5, std::numeric_limits<double>::quiet_NaN()}) {
+    PlannerOptions o;
+    o.min_segment_duration = bad;
+    std::string error;
+    EXPECT_FALSE(o.IsValid(&error)) << bad;
+    EXPECT_NE(error.find("min_segment_duration"), std::string::npos) << error;
+  }
+}
+
+TEST(DegenerateSegments, RandomPlansFromRestHaveNoShortSegment) {
+  // Models C and D, from rest at random shoulder and elbow angles, random targets (both a
+  // distance and a pure direction): every returned plan is well formed. Without the merge 40
+  // of the 150 model D plans here had a segment of 2.8e-15..2.0e-12 (the model D switches of
+  // u1 and u2 at one instant, left apart by round-off).
+  const PlannerOptions options;
+  std::mt19937 rng(20240707);
+  std::uniform_real_distribution<double> angle(-kPi, kPi);
+  const int n = 300;
+  int optimal = 0, merged = 0;
+  double shortest = kInf;
+  for (int i = 0; i < n; ++i) {
+    PlanningProblem p = Problem(i % 2 ? Model::D : Model::C, 0.0, i % 4 < 2 ? kInf : 100.0);
+    p.target.angle_rad = angle(rng);
+    p.initial_state << angle(rng), 0.0, angle(rng), 0.0;
+    const PlanSummary s = Solve(p, options);
+    if (s.segments.empty()) continue;  // no plan (a known not_converged case, see below)
+    SCOPED_TRACE("plan " + std::to_string(i) + ": " + s.BriefReport());
+    shortest = std::min(shortest, ExpectWellFormedSchedule(s, options.min_segment_duration));
+    if (s.IsOptimal()) ++optimal;
+    if (s.method.find("merged") != std::string::npos) ++merged;
+  }
+  // A few random states fail to converge (the known limitations in planner.hpp); the rest
+  // are optimal, and the rule was exercised.
+  EXPECT_GE(optimal, n * 95 / 100);
+  EXPECT_GE(merged, 10);
+  EXPECT_GE(shortest, options.min_segment_duration);
+  std::printf("[ figures  ] %d plans, %d optimal, %d merged, shortest segment %.3g\n", n, optimal,
+              merged, shortest);
 }
 
 }  // namespace

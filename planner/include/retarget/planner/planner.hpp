@@ -30,9 +30,11 @@
 //      (26), then s.t. (26) and (22)), its iterate polished by Newton (with
 //      PlannerOptions::minimizing_boundary_condition_first this runs first, as in the paper);
 //   4. continuation in Psi from a small turn (and, from a moving state, in the initial rates).
-// Every extremal found is polished at the final tolerance and verified (residuals, |H| along
-// the trajectory, signs of the switching functions, pointing at the target); the fastest
-// verified one is returned, and one far slower than the linearised estimate is refused.
+// Every extremal found is polished at the final tolerance, its arcs shorter than
+// PlannerOptions::min_segment_duration merged (the rule at PlanSummary::segments), and
+// verified (residuals, |H| along the trajectory, signs of the switching functions, pointing
+// at the target); the fastest verified one is returned, and one far slower than the
+// linearised estimate is refused.
 // Warm starts reuse the cache: a neighbouring target's solution, or, when the initial state
 // lies on a cached plan (re-planning), the costates of that plan at that point.
 //
@@ -157,6 +159,24 @@ struct PlannerOptions {
   /// Also solve models A and B numerically and report the difference from the closed form
   /// in PlanSummary::analytic_check_difference (costs one numerical solve).
   bool check_analytic_numerically = true;
+  /// Shortest arc (time unit, absolute) a returned schedule may contain: switching times
+  /// closer than this are merged before verification, by the rule stated at
+  /// PlanSummary::segments, so no segment of any plan is shorter. The arcs this catches are
+  /// round-off, not physics: model D switches u1 and u2 at one instant and Newton leaves
+  /// them apart by its residual (measured 1e-18..3.2e-12 over ~750 random model D plans; a
+  /// 2.8e-17 segment became empty when anchored at simulation time ~139, and a polish
+  /// accepted at 0.1 boundary_tolerance can leave them further apart); the shortest genuine
+  /// arc seen was 3.3e-7 (model C near a structure change). The merge moves a switch by at
+  /// most this much, and a switch moved by d changes the boundary residuals by up to ~40 d
+  /// for the default vehicle (measured over random model C and D plans): at 1e-10, <= 4e-9,
+  /// so even a plan polished only to 0.1 boundary_tolerance stays within boundary_tolerance
+  /// (1e-9 would not: up to 4e-8); and the merged schedule is verified like any other. A
+  /// 1e-10 segment stays non-empty when anchored at simulation times up to 2^19 ~ 5.2e5 time
+  /// units (doubles below it are at most 5.8e-11 apart). Smaller: catches less round-off, shorter safe
+  /// anchoring times; larger: perturbs the plan more (above ~boundary_tolerance / 50 a merge
+  /// can push a plan out of boundary_tolerance; verification then refuses it). In
+  /// [1e-15, 1e-6].
+  double min_segment_duration = 1e-10;
 
   /// True when every field is in range; otherwise false and *error names the field.
   bool IsValid(std::string* error) const;
@@ -221,6 +241,19 @@ struct PlanSummary {
   double u2_initial = 0.0;  ///< sign of u2 on the first arc (0 for model A)
   /// Piecewise-constant controls covering [0, t_f], contiguous, in plan time. For A and B
   /// the locked joint's entry is 0: its lock holds it (see max_holding_torque).
+  ///
+  /// No segment is shorter than PlannerOptions::min_segment_duration (tol), by one rule
+  /// applied to the switching times of u1 and u2 together, before verification (so the
+  /// residuals, |H|, the sign checks and the switch lists above all describe the merged
+  /// schedule, and the cache keeps it): take the boundaries 0, each distinct switching time,
+  /// t_f; while the shortest arc between consecutive boundaries is shorter than tol, remove it
+  ///  - an arc [0, t) : the switches at t move to 0 (they flip u1_initial / u2_initial);
+  ///  - an arc [t, t_f): the switches at t are dropped (they only drove the vanishing arc);
+  ///  - otherwise [a, b): the switches at a and at b move to one time, (a + b) / 2;
+  /// and at any one time switches of the same control cancel in pairs (a pair of switches
+  /// of one control closer than tol disappears; a switch of u1 and one of u2 closer than tol
+  /// end up at the same time, listed once in each list). Each step removes a boundary, so the
+  /// rule terminates; a plan whose t_f itself is below tol keeps its single arc.
   std::vector<core::TorqueSegment> segments;
 
   Costate initial_costate = Costate::Zero();  ///< lambda(0), scaled so that H = 0, lambda0 = 1
@@ -254,6 +287,17 @@ struct PlanSummary {
   /// Several lines: everything above plus switch times, costates, final state, residuals.
   std::string FullReport() const;
 };
+
+/// The rule of PlanSummary::segments, applied to a bang-bang schedule on [0, final_time]
+/// given as PlanSummary gives it: the controls on the first arc and each control's switching
+/// times (ascending). On return no arc between 0, the switching times and final_time is
+/// shorter than min_duration (unless final_time itself is); returns whether anything
+/// changed. The planner applies it to every candidate before verifying it; it is public so
+/// that a schedule found otherwise (e.g. by event location from lambda(0)) can be compared
+/// with a published plan.
+bool MergeShortArcs(double min_duration, double final_time, double* u1_initial,
+                    double* u2_initial, std::vector<double>* u1_switch_times,
+                    std::vector<double>* u2_switch_times);
 
 /// Closed-form minimum-time slews of the one-axis models (Sec. V, Eqs. (27)-(32)), from
 /// any initial state of the free joint (rest included), for any mass properties and torque
