@@ -11,7 +11,7 @@ add_library(retarget_dds STATIC
   src/endpoints.cpp
   src/process.cpp)
 target_include_directories(retarget_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(retarget_dds PUBLIC retarget_idl retarget_core fastrtps fastcdr Threads::Threads)
+target_link_libraries(retarget_dds PUBLIC retarget_idl retarget_core retarget_config fastrtps fastcdr Threads::Threads)
 target_compile_definitions(retarget_dds PRIVATE RETARGET_DEFAULT_CONFIG_DIR="${RETARGET_CONFIG_DIR}")
 
 if(BUILD_TESTING)
@@ -20,6 +20,11 @@ if(BUILD_TESTING)
   target_link_libraries(retarget_dds_process_test PRIVATE retarget_dds GTest::gtest_main)
   add_test(NAME common.dds.process COMMAND retarget_dds_process_test)
   set_tests_properties(common.dds.process PROPERTIES LABELS unit TIMEOUT 60)
+
+  add_executable(retarget_dds_bounds_test tests/bounds_test.cpp)
+  target_link_libraries(retarget_dds_bounds_test PRIVATE retarget_dds GTest::gtest_main)
+  add_test(NAME common.dds.bounds COMMAND retarget_dds_bounds_test)
+  set_tests_properties(common.dds.bounds PROPERTIES LABELS unit TIMEOUT 60)
 
   # Kept apart from participant_test so that no test provoking Fast DDS errors runs first.
   add_executable(retarget_dds_profiles_test tests/profiles_test.cpp)

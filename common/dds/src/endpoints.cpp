@@ -109,6 +109,15 @@ bool WriterCore::Write(const void* sample) {
   return false;
 }
 
+bool WriterCore::Refuse(const std::string& why) {
+  const std::uint64_t count = write_failures_.fetch_add(1) + 1;
+  if (ShouldReport(count)) {
+    std::cerr << "retarget_dds: refused to write a sample on '" << topic_name_ << "' (failure " << count
+              << "): " << why << "\n";
+  }
+  return false;
+}
+
 // ---------------------------------------------------------------------------- reader
 
 class ReaderCore::Listener : public fdds::DataReaderListener {

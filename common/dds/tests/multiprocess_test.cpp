@@ -136,18 +136,18 @@ TEST(MultiProcess, AWriterHereReachesALateReaderInAnotherProcess) {
       << probe.Describe();
 }
 
-TEST(MultiProcess, ALargeScheduleIsFragmentedAndArrivesIntact) {
-  // 2000 segments: about 64 kB, far beyond one UDP datagram and fastddsgen's nominal bound of 100.
+TEST(MultiProcess, TheLargestScheduleTheIdlAllowsArrivesIntact) {
+  // 64 segments, the IDL's bound (a writer refuses more, bounds.hpp).
   test::ChildProcess probe(ProbeCommand({"--publish", "schedule", "--vehicles", "sc-d", "--count", "2",
-                                         "--segments", "2000", "--linger-s", "60"}));
+                                         "--segments", "64", "--linger-s", "60"}));
   ASSERT_TRUE(probe.WaitForStdout("published 2", seconds(30))) << probe.Describe();
   Participant participant(Options());
   Reader<msg::TorqueSchedule> reader(participant);
   const auto received = Collect(reader, 2, seconds(20));
   ASSERT_EQ(received.size(), 2u) << probe.Describe();
   for (const auto& schedule : received) {
-    EXPECT_EQ(schedule.segments().size(), 2000u);
-    EXPECT_EQ(schedule, probe::ProbeSchedule("sc-d", static_cast<int>(schedule.request_id()), 2000));
+    EXPECT_EQ(schedule.segments().size(), 64u);
+    EXPECT_EQ(schedule, probe::ProbeSchedule("sc-d", static_cast<int>(schedule.request_id()), 64));
   }
   EXPECT_TRUE(probe.Stop(seconds(10)).Succeeded()) << probe.Describe();
 }

@@ -275,28 +275,79 @@ TEST(Reader, IncompatibleDeadlineIsCountedAndDoesNotMatch) {
   EXPECT_FALSE(writer.WaitForReaders(1, milliseconds(200)));
 }
 
-TEST(Writer, SamplesBeyondTheNominalGeneratedBoundsStillArriveIntact) {
-  // fastddsgen 2.3 sizes unbounded strings at 255 and sequences at 100 for its maximum size,
-  // but Fast DDS 2.9's default memory policy (PREALLOCATED_WITH_REALLOC) serializes into a
-  // payload of the sample's actual size: longer ones are sent, fragmented when needed.
+TEST(Writer, SamplesAtTheIdlBoundsArriveIntactAndBeyondThemAreRefused) {
+  // The IDL bounds segment lists to 64 and reasons to 1024 characters (bounds.hpp). The
+  // largest schedule the IDL allows arrives intact; one more segment is refused before
+  // writing, naming the bound; a longer reason arrives cut to the bound, with the marker.
   Participant participant(TestOptions());
   Writer<msg::TorqueSchedule> writer(participant);
   Reader<msg::TorqueSchedule> reader(participant);
   ASSERT_TRUE(writer.WaitForReaders(1, seconds(10)));
-  for (std::size_t segments : {std::size_t{10}, std::size_t{101}, std::size_t{5000}}) {
+  auto schedule_with = [](std::size_t segments, std::size_t reason_length) {
     msg::TorqueSchedule schedule;
     schedule.vehicle_id("sc-c");
     schedule.request_id(segments);
     std::vector<msg::TorqueSegment> list(segments);
     for (std::size_t i = 0; i < segments; ++i) list[i].u1(static_cast<double>(i));
     schedule.segments(list);
-    schedule.reason(std::string(segments * 3, 'r'));
+    schedule.u1_switch_times(std::vector<double>(kMaxSwitchTimes, 0.5));
+    SetReason(schedule, std::string(reason_length, 'r'));
+    return schedule;
+  };
+  for (std::size_t segments : {std::size_t{10}, kMaxSegments}) {
+    const msg::TorqueSchedule schedule = schedule_with(segments, kMaxReasonLength - 1);
     ASSERT_TRUE(writer.Write(schedule)) << segments << " segments";
     const auto received = Collect(reader, 1, seconds(10));
     ASSERT_EQ(received.size(), 1u) << segments << " segments";
     EXPECT_EQ(received[0], schedule) << segments << " segments";
   }
   EXPECT_EQ(writer.WriteFailures(), 0u);
+
+  EXPECT_FALSE(writer.Write(schedule_with(kMaxSegments + 1, 10)));
+  EXPECT_FALSE(writer.Write(schedule_with(5000, 10)));
+  msg::TorqueSchedule too_many_switches = schedule_with(1, 10);
+  too_many_switches.u2_switch_times(std::vector<double>(kMaxSwitchTimes + 1, 0.5));
+  EXPECT_FALSE(writer.Write(too_many_switches));
+  EXPECT_EQ(writer.WriteFailures(), 3u);
+  EXPECT_TRUE(Collect(reader, 1, milliseconds(300)).empty()) << "a refused sample was sent";
+
+  // 15,000 characters: cut to the bound by SetReason, marker at the end.
+  ASSERT_TRUE(writer.Write(schedule_with(3, 15000)));
+  auto received = Collect(reader, 1, seconds(10));
+  ASSERT_EQ(received.size(), 1u);
+  std::string reason = received[0].reason().to_string();
+  EXPECT_EQ(reason.size(), kMaxReasonLength);
+  EXPECT_EQ(reason.substr(reason.size() - kTruncationMarker.size()), kTruncationMarker);
+  // Assigned directly, the generated fixed_string cuts silently: the writer adds the marker.
+  msg::TorqueSchedule direct = schedule_with(3, 10);
+  direct.reason(std::string(15000, 'd'));
+  ASSERT_TRUE(writer.Write(direct));
+  received = Collect(reader, 1, seconds(10));
+  ASSERT_EQ(received.size(), 1u);
+  reason = received[0].reason().to_string();
+  EXPECT_EQ(reason.size(), kMaxReasonLength);
+  EXPECT_EQ(reason.substr(reason.size() - kTruncationMarker.size()), kTruncationMarker);
+}
+
+TEST(Writer, VehicleIdsBeyondTheKeyBoundAreRefusedNotAborted) {
+  // A 300-character vehicle id ended the process with fastcdr's NotEnoughMemoryException
+  // when it was serialised as the key; it is refused before writing.
+  Participant participant(TestOptions());
+  Writer<msg::RetargetRequest> writer(participant);
+  msg::RetargetRequest request;
+  request.vehicle_id(std::string(300, 'v'));
+  request.request_id(1);
+  request.target_distance(10.0);
+  if (request.vehicle_id().size() > kMaxVehicleIdLength) {  // an unbounded IDL string
+    EXPECT_FALSE(writer.Write(request));
+    EXPECT_EQ(writer.WriteFailures(), 1u);
+  } else {  // string<64>: the generated type cut it; it is written (the CLI and config refuse long ids)
+    EXPECT_TRUE(writer.Write(request));
+  }
+  request.vehicle_id("");
+  EXPECT_FALSE(writer.Write(request));
+  request.vehicle_id(std::string(kMaxVehicleIdLength, 'v'));
+  EXPECT_TRUE(writer.Write(request));
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "Retarget.h"
+#include "retarget/dds/bounds.hpp"  // BoundedReason, SetReason: reasons cut to the IDL bound with a marker
 #include "retarget/core/dynamics.hpp"
 #include "retarget/core/propagate.hpp"
 

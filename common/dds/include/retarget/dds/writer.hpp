@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 
+#include "retarget/dds/bounds.hpp"
 #include "retarget/dds/detail/endpoints.hpp"
 #include "retarget/dds/participant.hpp"
 #include "retarget/dds/topics.hpp"
@@ -59,10 +60,20 @@ class Writer {
   /// Publishes one sample. Never blocks for long: every profile is KEEP_LAST, so a full
   /// history replaces the vehicle's oldest sample. Returns false, prints one line to stderr
   /// naming the topic and counts it in WriteFailures() if DDS refuses it.
-  /// Size: strings and sequences longer than fastddsgen's nominal bounds (255 characters, 100
-  /// elements) are fine; Fast DDS 2.9 serializes into a payload of the sample's actual size
-  /// (tested with a 5000-segment schedule in-process and 2000 segments between processes).
-  bool Write(const T& sample) { return core_->Write(&sample); }
+  /// Bounds (bounds.hpp): a sample beyond an IDL bound that cannot be repaired (segment or
+  /// switch-time lists over 64, a vehicle id empty or over 64 characters) is refused the
+  /// same way, naming the bound; a reason at its 1024-character bound is sent ending in
+  /// kTruncationMarker (the generated fixed_string may have cut it).
+  bool Write(const T& sample) {
+    const std::string problem = WriteBoundProblem(sample);
+    if (!problem.empty()) return core_->Refuse(problem);
+    if (ReasonNeedsMarker(sample)) {
+      T marked = sample;
+      MarkTruncated(marked);
+      return core_->Write(&marked);
+    }
+    return core_->Write(&sample);
+  }
 
   /// Readers matched now (compatible QoS, discovered).
   int MatchedReaders() const { return core_->MatchedReaders(); }

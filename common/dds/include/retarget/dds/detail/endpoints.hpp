@@ -103,6 +103,9 @@ class WriterCore {
   WriterCore& operator=(const WriterCore&) = delete;
 
   bool Write(const void* sample);
+  /// Counts a sample the caller will not write (beyond a bound) as a write failure and
+  /// says why on stderr (throttled); returns false.
+  bool Refuse(const std::string& why);
   int MatchedReaders() const { return matched_.Get(); }
   bool WaitForReaders(int count, std::chrono::nanoseconds timeout) const { return matched_.WaitFor(count, timeout); }
   std::uint64_t WriteFailures() const { return write_failures_.load(); }

@@ -1,0 +1,246 @@
+#pragma once
+
+/// @file
+/// The bounds of the topic types (idl/Retarget.idl) enforced where samples are written and
+/// checked where they are received.
+///
+/// Writing (Writer<T>::Write applies these to every sample, so every process benefits):
+///   - a segment list or switch-time list longer than its IDL bound (64) is refused: Write
+///     returns false and says why on stderr; nothing is cut silently;
+///   - a vehicle id that is empty or longer than 64 characters is refused (a longer one
+///     cannot be serialised as the DDS key: fastcdr threw NotEnoughMemoryException);
+///   - a reason at its bound of 1024 characters ends with kTruncationMarker: generated
+///     fixed_string<1024> fields cut longer text silently, so the writer marks a reason that
+///     may have been cut. Set reasons with SetReason() (or BoundedReason()) to cut at a
+///     character boundary and keep the marker.
+/// Receiving: SampleProblem(sample) names the first thing wrong with a received sample
+/// (bounds, finite numbers, ranges, enum values), "" when there is none, so a reader can
+/// answer it with a status and a reason instead of acting on it.
+
+#include <cmath>
+#include <cstddef>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <vector>
+
+#include "Retarget.h"
+#include "retarget/common/config.hpp"
+#include "retarget/core/dynamics.hpp"
+#include "retarget/dds/process.hpp"
+
+namespace retarget::dds {
+
+/// IDL bounds.
+inline constexpr std::size_t kMaxVehicleIdLength = config::kMaxVehicleIdLength;  ///< string<64> vehicle_id
+inline constexpr std::size_t kMaxReasonLength = 1024;                           ///< string<1024> reason
+inline constexpr std::size_t kMaxSegments = 64;      ///< sequence<TorqueSegment, 64>
+inline constexpr std::size_t kMaxSwitchTimes = 64;   ///< sequence<double, 64>
+
+/// Ends a reason that was (or may have been) cut at kMaxReasonLength.
+inline constexpr std::string_view kTruncationMarker = " [...truncated]";
+
+/// `reason` unchanged when it fits in kMaxReasonLength characters; otherwise cut (at a UTF-8
+/// character boundary) so that, with kTruncationMarker appended, it is exactly at the bound.
+inline std::string BoundedReason(std::string_view reason) {
+  if (reason.size() <= kMaxReasonLength) return std::string(reason);
+  std::size_t keep = kMaxReasonLength - kTruncationMarker.size();
+  // Do not cut a multi-byte UTF-8 character: back off over continuation bytes.
+  while (keep > 0 && (static_cast<unsigned char>(reason[keep]) & 0xC0) == 0x80) --keep;
+  std::string out(reason.substr(0, keep));
+  out += kTruncationMarker;
+  return out;
+}
+
+/// Sets the reason of a TorqueSchedule or RetargetStatus through BoundedReason().
+template <class Message>
+void SetReason(Message& message, std::string_view reason) {
+  message.reason(BoundedReason(reason));
+}
+
+namespace detail {
+
+template <class S>
+std::size_t LengthOf(const S& s) {
+  if constexpr (std::is_same_v<S, std::string>) {
+    return s.size();
+  } else {
+    return s.size();  // eprosima::fastrtps::fixed_string<N>
+  }
+}
+
+template <class S>
+std::string TextOf(const S& s) {
+  if constexpr (std::is_same_v<S, std::string>) {
+    return s;
+  } else {
+    return s.to_string();
+  }
+}
+
+inline std::string Count(std::size_t n, const char* what, std::size_t bound) {
+  return std::to_string(n) + " " + what + ", more than the IDL bound of " + std::to_string(bound);
+}
+
+inline std::string VehicleIdProblemOf(const std::string& id) {
+  const std::string problem = config::VehicleIdProblem(id);
+  return problem.empty() ? problem : "vehicle id " + problem;
+}
+
+template <class Message>
+constexpr bool kHasReason = std::is_same_v<Message, msg::TorqueSchedule> || std::is_same_v<Message, msg::RetargetStatus>;
+template <class Message>
+constexpr bool kHasSegments = std::is_same_v<Message, msg::TorqueSchedule> || std::is_same_v<Message, msg::TorqueCommand>;
+
+}  // namespace detail
+
+/// Why `sample` cannot be written within the IDL's bounds ("" when it can): the vehicle id,
+/// and the lengths of its segment and switch-time lists.
+template <class Message>
+std::string WriteBoundProblem(const Message& sample) {
+  const std::size_t id_length = detail::LengthOf(sample.vehicle_id());
+  if (id_length == 0) return "vehicle id is empty";
+  if (id_length > kMaxVehicleIdLength) {
+    return "vehicle id of " + std::to_string(id_length) + " characters, more than the IDL bound of " +
+           std::to_string(kMaxVehicleIdLength);
+  }
+  if constexpr (detail::kHasSegments<Message>) {
+    if (sample.segments().size() > kMaxSegments) return detail::Count(sample.segments().size(), "segments", kMaxSegments);
+  }
+  if constexpr (std::is_same_v<Message, msg::TorqueSchedule>) {
+    if (sample.u1_switch_times().size() > kMaxSwitchTimes) {
+      return detail::Count(sample.u1_switch_times().size(), "u1 switch times", kMaxSwitchTimes);
+    }
+    if (sample.u2_switch_times().size() > kMaxSwitchTimes) {
+      return detail::Count(sample.u2_switch_times().size(), "u2 switch times", kMaxSwitchTimes);
+    }
+  }
+  return "";
+}
+
+/// True when `sample`'s reason is at its bound without ending in kTruncationMarker (it may
+/// have been cut by the generated fixed_string); MarkTruncated() then marks it.
+template <class Message>
+bool ReasonNeedsMarker(const Message& sample) {
+  if constexpr (detail::kHasReason<Message>) {
+    const auto& r = sample.reason();
+    if (r.size() < kMaxReasonLength) return false;
+    const std::string_view text(r.c_str(), r.size());
+    return text.substr(text.size() - kTruncationMarker.size()) != kTruncationMarker;
+  } else {
+    (void)sample;
+    return false;
+  }
+}
+
+/// Replaces the end of a reason at its bound by kTruncationMarker.
+template <class Message>
+void MarkTruncated(Message& sample) {
+  if constexpr (detail::kHasReason<Message>) {
+    std::string text = sample.reason().to_string() + std::string(kMaxReasonLength, 'x');  // forces the cut
+    sample.reason(BoundedReason(text));
+  } else {
+    (void)sample;
+  }
+}
+
+namespace detail {
+
+inline bool Finite(double v) { return std::isfinite(v); }
+
+// An enum field outside its enumerators (ToString names every enumerator and answers
+// "unknown" for anything else). A field that is a string in this version of the IDL passes.
+template <class E>
+std::string EnumProblem(const E& value, const char* field) {
+  if constexpr (std::is_enum_v<E>) {
+    if (ToString(value) == "unknown") {
+      return std::string(field) + " " + std::to_string(static_cast<unsigned long long>(value)) +
+             " is not a value of the enum";
+    }
+  }
+  return "";
+}
+
+inline std::string SegmentsProblem(const std::vector<msg::TorqueSegment>& segments) {
+  if (segments.size() > kMaxSegments) return Count(segments.size(), "segments", kMaxSegments);
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const msg::TorqueSegment& s = segments[i];
+    const std::string which = "segment " + std::to_string(i) + ": ";
+    if (!Finite(s.start_time()) || !Finite(s.end_time()) || !Finite(s.u1()) || !Finite(s.u2())) {
+      return which + "a time or torque is not finite";
+    }
+    if (!(s.end_time() > s.start_time())) return which + "end_time must be after start_time";
+    if (std::abs(s.u1()) > 1.0 || std::abs(s.u2()) > 1.0) return which + "|u1| and |u2| must be <= 1";
+    if (i > 0 && s.start_time() < segments[i - 1].end_time()) return which + "starts before the previous one ends";
+  }
+  return "";
+}
+
+inline std::string TargetProblem(double angle_rad, double distance) {
+  try {
+    core::Target{angle_rad, distance}.Validate();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+template <class Array>
+bool AllFinite(const Array& a) {
+  for (double v : a) {
+    if (!Finite(v)) return false;
+  }
+  return true;
+}
+
+}  // namespace detail
+
+/// The first thing wrong with a received sample, "" when nothing is: bounds, finite
+/// numbers, ranges and enum values, as each process would check them before acting on it.
+/// (The planner's admission and the plant's command checks add what only they can know:
+/// the fleet, the current time.)
+inline std::string SampleProblem(const msg::RetargetRequest& r) {
+  if (auto p = detail::VehicleIdProblemOf(detail::TextOf(r.vehicle_id())); !p.empty()) return p;
+  if (auto p = detail::EnumProblem(r.initial_state(), "initial_state"); !p.empty()) return p;
+  if (!detail::Finite(r.stamp_s())) return "stamp_s is not finite";
+  return detail::TargetProblem(r.target_angle_rad(), r.target_distance());
+}
+
+inline std::string SampleProblem(const msg::TorqueSchedule& s) {
+  if (auto p = detail::VehicleIdProblemOf(detail::TextOf(s.vehicle_id())); !p.empty()) return p;
+  if (auto p = detail::SegmentsProblem(s.segments()); !p.empty()) return p;
+  if (s.u1_switch_times().size() > kMaxSwitchTimes) return detail::Count(s.u1_switch_times().size(), "u1 switch times", kMaxSwitchTimes);
+  if (s.u2_switch_times().size() > kMaxSwitchTimes) return detail::Count(s.u2_switch_times().size(), "u2 switch times", kMaxSwitchTimes);
+  if (!detail::AllFinite(s.u1_switch_times()) || !detail::AllFinite(s.u2_switch_times())) return "a switch time is not finite";
+  if (!detail::AllFinite(s.initial_state()) || !detail::AllFinite(s.predicted_final_state())) return "a state is not finite";
+  if (!detail::Finite(s.final_time()) || s.final_time() < 0) return "final_time must be finite and >= 0";
+  if (!detail::Finite(s.plan_start_sim_time())) return "plan_start_sim_time is not finite";
+  if (s.optimal() && s.segments().empty()) return "an optimal schedule has no segments";
+  return detail::TargetProblem(s.target_angle_rad(), s.target_distance());
+}
+
+inline std::string SampleProblem(const msg::TorqueCommand& c) {
+  if (auto p = detail::VehicleIdProblemOf(detail::TextOf(c.vehicle_id())); !p.empty()) return p;
+  if (auto p = detail::SegmentsProblem(c.segments()); !p.empty()) return p;
+  if (!c.hold() && c.segments().empty()) return "neither segments nor hold";
+  return detail::TargetProblem(c.target_angle_rad(), c.target_distance());
+}
+
+inline std::string SampleProblem(const msg::Telemetry& t) {
+  if (auto p = detail::VehicleIdProblemOf(detail::TextOf(t.vehicle_id())); !p.empty()) return p;
+  if (!detail::Finite(t.sim_time())) return "sim_time is not finite";
+  if (!detail::AllFinite(t.state())) return "the state is not finite";
+  if (!detail::AllFinite(t.applied_u()) || !detail::AllFinite(t.holding_torque())) return "a torque is not finite";
+  if (!detail::Finite(t.pointing_error_rad())) return "pointing_error_rad is not finite";
+  return "";
+}
+
+inline std::string SampleProblem(const msg::RetargetStatus& s) {
+  if (auto p = detail::VehicleIdProblemOf(detail::TextOf(s.vehicle_id())); !p.empty()) return p;
+  if (auto p = detail::EnumProblem(s.state(), "state"); !p.empty()) return p;
+  if (auto p = detail::EnumProblem(s.source(), "source"); !p.empty()) return p;
+  if (!detail::Finite(s.planned_time()) || !detail::Finite(s.achieved_time())) return "a time is not finite";
+  return "";
+}
+
+}  // namespace retarget::dds
