@@ -8,7 +8,16 @@ target_link_libraries(retarget_config PUBLIC retarget_core PRIVATE yaml-cpp)
 add_executable(retarget_settings_reference tools/settings_reference.cpp)
 target_link_libraries(retarget_settings_reference PRIVATE retarget_config)
 
+# retarget_journal: the durable journal of the planner and the executor (docs/PROTOCOL.md).
+add_library(retarget_journal src/journal.cpp)
+target_include_directories(retarget_journal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
 if(BUILD_TESTING)
+  add_executable(retarget_journal_test tests/journal_test.cpp)
+  target_link_libraries(retarget_journal_test PRIVATE retarget_journal GTest::gtest_main)
+  add_test(NAME common.journal COMMAND retarget_journal_test)
+  set_tests_properties(common.journal PROPERTIES LABELS unit TIMEOUT 60)
+
   add_executable(retarget_config_test tests/config_test.cpp)
   target_link_libraries(retarget_config_test PRIVATE retarget_config GTest::gtest_main GTest::gmock)
   target_compile_definitions(retarget_config_test PRIVATE

@@ -1,7 +1,7 @@
 # retarget_executor: the executor's algorithm (DDS-free), and the executor process.
 add_library(retarget_executor src/executor.cpp)
 target_include_directories(retarget_executor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(retarget_executor PUBLIC retarget_core)
+target_link_libraries(retarget_executor PUBLIC retarget_core retarget_journal)
 
 if(BUILD_TESTING)
   add_executable(retarget_executor_test tests/executor_test.cpp)

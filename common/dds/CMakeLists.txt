@@ -11,7 +11,7 @@ add_library(retarget_dds STATIC
   src/endpoints.cpp
   src/process.cpp)
 target_include_directories(retarget_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(retarget_dds PUBLIC retarget_idl retarget_core retarget_config fastrtps fastcdr Threads::Threads)
+target_link_libraries(retarget_dds PUBLIC retarget_idl retarget_core retarget_config retarget_journal fastrtps fastcdr Threads::Threads)
 target_compile_definitions(retarget_dds PRIVATE RETARGET_DEFAULT_CONFIG_DIR="${RETARGET_CONFIG_DIR}")
 
 if(BUILD_TESTING)

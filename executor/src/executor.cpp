@@ -1,6 +1,7 @@
 #include "retarget/executor/executor.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -16,6 +17,12 @@ std::string Fmt(double value, int precision = 6) {
 }
 
 bool Positive(double v) { return std::isfinite(v) && v > 0.0; }
+
+std::string Id(std::uint64_t id) { return std::to_string(id); }
+
+// Finals re-published per vehicle after a restart (refills the status writer's durable
+// history, config/dds_profiles.xml, for clients that wait on a request).
+constexpr std::size_t kRepublishPerVehicle = 8;
 
 }  // namespace
 
@@ -50,11 +57,14 @@ bool ExecutorOptions::IsValid(std::string* error) const {
   if (!Positive(replan_timeout_s)) return fail("replan_timeout_s must be > 0");
   if (!Positive(prediction_step)) return fail("prediction_step must be > 0");
   if (!Positive(first_telemetry_timeout_s)) return fail("first_telemetry_timeout_s must be > 0");
+  if (!Positive(schedule_timeout_s)) return fail("schedule_timeout_s must be > 0");
+  if (records_per_vehicle < 8) return fail("retention.max_records must be >= 8");
   return true;
 }
 
-Executor::Executor(std::map<std::string, core::Vehicle> vehicles, ExecutorOptions options)
-    : options_(options) {
+Executor::Executor(std::map<std::string, core::Vehicle> vehicles, ExecutorOptions options,
+                   journal::Journal* journal)
+    : options_(options), journal_(journal) {
   std::string error;
   if (!options_.IsValid(&error)) throw std::invalid_argument("executor options: " + error);
   for (auto& [id, vehicle] : vehicles) {
@@ -69,12 +79,214 @@ bool Executor::IsExecuting(const std::string& vehicle_id) const {
   return it != tracks_.end() && it->second.execution.has_value();
 }
 
+std::uint64_t Executor::ExecutingRequest(const std::string& vehicle_id) const {
+  const auto it = tracks_.find(vehicle_id);
+  return it != tracks_.end() && it->second.execution ? it->second.execution->request_id : 0;
+}
+
+std::size_t Executor::RecordCount() const {
+  std::size_t n = 0;
+  for (const auto& [id, track] : tracks_) n += track.finished.size() + track.awaiting_schedule.size();
+  return n;
+}
+
+// ---- journal -----------------------------------------------------------------------------
+// Records (one line each, journal::Fields):
+//   I incarnation                                   one per start (part of re-plan ids)
+//   X vehicle id seq angle distance planned first_torque command_id command_end replans
+//     next_command_id n (start end u1 u2)*n          the execution after each command
+//   F vehicle id seq state command_id superseded_by planned achieved error replans
+//     next_command_id reason                          a final state
+
+void Executor::JournalExecution(const std::string& vehicle_id, const VehicleTrack& track) {
+  if (!journal_ || !track.execution) return;
+  const Execution& e = *track.execution;
+  journal::Fields f("X");
+  f.Add(vehicle_id).Add(e.request_id).Add(e.seq).Add(e.target.angle_rad).Add(e.target.distance);
+  f.Add(e.planned_time).Add(e.first_torque_time).Add(e.command_id).Add(e.command_end_time);
+  f.Add(std::uint64_t{e.replans}).Add(track.next_command_id).Add(std::uint64_t{e.segments.size()});
+  for (const core::TorqueSegment& g : e.segments) f.Add(g.start_time).Add(g.end_time).Add(g.u1).Add(g.u2);
+  journal_->Append(f.str());
+  ++journal_appends_;
+  dirty_ = true;
+}
+
+namespace {
+std::string FinalRecord(const StatusUpdate& u, std::uint64_t next_command_id) {
+  return journal::Fields("F")
+      .Add(u.vehicle_id)
+      .Add(u.request_id)
+      .Add(u.admission_seq)
+      .Add(std::uint64_t{static_cast<std::uint64_t>(u.state)})
+      .Add(u.command_id)
+      .Add(u.superseded_by)
+      .Add(u.planned_time)
+      .Add(u.achieved_time)
+      .Add(u.pointing_error_rad)
+      .Add(std::uint64_t{u.replan_count})
+      .Add(next_command_id)
+      .Add(u.reason)
+      .str();
+}
+}  // namespace
+
+void Executor::SyncJournal() {
+  if (!journal_ || !dirty_) return;
+  journal_->Sync();
+  dirty_ = false;
+  if (journal_appends_ < 4 * RecordCount() + 1024) return;
+  std::vector<std::string> snapshot{journal::Fields("I").Add(incarnation_).str()};
+  for (const auto& [id, track] : tracks_) {
+    for (const std::uint64_t r : track.finished_order) snapshot.push_back(FinalRecord(track.finished.at(r), track.next_command_id));
+  }
+  journal_->Rewrite(snapshot);
+  journal_appends_ = snapshot.size();
+  for (const auto& [id, track] : tracks_) JournalExecution(id, track);
+  if (dirty_) {
+    journal_->Sync();
+    dirty_ = false;
+  }
+}
+
+std::uint64_t Executor::NextReplanId() {
+  return (std::uint64_t{1} << 63) | ((incarnation_ & 0x7fffffffu) << 32) | (next_replan_serial_++ & 0xffffffffu);
+}
+
+Outputs Executor::Recover(double wall_time) {
+  Outputs out;
+  if (journal_) {
+    std::size_t damaged = 0;
+    const std::vector<std::string> lines = journal_->Load();
+    journal_appends_ = lines.size();
+    for (const std::string& line : lines) {
+      try {
+        const journal::Record j(line);
+        if (j.tag() == "I") {
+          incarnation_ = std::max(incarnation_, j.Unsigned(1));
+          continue;
+        }
+        auto it = tracks_.find(j.Text(1));
+        if (it == tracks_.end()) continue;  // a vehicle no longer in the fleet
+        VehicleTrack& track = it->second;
+        if (j.tag() == "X") {
+          Execution e;
+          e.request_id = j.Unsigned(2);
+          e.seq = j.Unsigned(3);
+          e.target = core::Target{j.Number(4), j.Number(5)};
+          e.planned_time = j.Number(6);
+          e.first_torque_time = j.Number(7);
+          e.command_id = j.Unsigned(8);
+          e.command_end_time = j.Number(9);
+          e.replans = static_cast<std::uint32_t>(j.Unsigned(10));
+          track.next_command_id = std::max(track.next_command_id, j.Unsigned(11));
+          const std::size_t n = j.Unsigned(12);
+          for (std::size_t k = 0; k < n; ++k) {
+            e.segments.push_back(core::TorqueSegment{j.Number(13 + 4 * k), j.Number(14 + 4 * k),
+                                                     j.Number(15 + 4 * k), j.Number(16 + 4 * k)});
+          }
+          track.execution = e;
+        } else if (j.tag() == "F") {
+          StatusUpdate u;
+          u.vehicle_id = it->first;
+          u.request_id = j.Unsigned(2);
+          u.admission_seq = j.Unsigned(3);
+          u.state = static_cast<RequestState>(j.Unsigned(4));
+          u.command_id = j.Unsigned(5);
+          u.superseded_by = j.Unsigned(6);
+          u.planned_time = j.Number(7);
+          u.achieved_time = j.Number(8);
+          u.pointing_error_rad = j.Number(9);
+          u.replan_count = static_cast<std::uint32_t>(j.Unsigned(10));
+          track.next_command_id = std::max(track.next_command_id, j.Unsigned(11));
+          u.reason = j.Text(12);
+          if (!track.finished.count(u.request_id)) track.finished_order.push_back(u.request_id);
+          track.finished[u.request_id] = u;
+          if (track.execution && track.execution->request_id == u.request_id) track.execution.reset();
+        }
+      } catch (const std::exception&) {
+        ++damaged;
+      }
+    }
+    (void)damaged;
+  }
+  ++incarnation_;
+  if (journal_) {
+    journal_->Append(journal::Fields("I").Add(incarnation_).str());
+    ++journal_appends_;
+    dirty_ = true;
+  }
+  for (auto& [id, track] : tracks_) {
+    while (track.finished_order.size() > static_cast<std::size_t>(options_.records_per_vehicle)) {
+      track.finished.erase(track.finished_order.front());
+      track.finished_order.pop_front();
+    }
+    const std::size_t n = track.finished_order.size();
+    for (std::size_t k = n > kRepublishPerVehicle ? n - kRepublishPerVehicle : 0; k < n; ++k) {
+      out.statuses.push_back(track.finished.at(track.finished_order[k]));
+    }
+    if (track.execution) {
+      // Adopted: followed from its last command; the first sample re-bases the prediction.
+      Execution& e = *track.execution;
+      e.anchored = false;
+      e.predicted_time = -std::numeric_limits<double>::infinity();
+      e.last_telemetry_wall = wall_time;
+      track.newest_seq = std::max(track.newest_seq, e.seq);
+      if (track.newest_seq == e.seq) track.newest_request_id = e.request_id;
+      out.statuses.push_back(MakeStatus(id, e, RequestState::kExecuting,
+                                        "adopted after an executor restart: following command " + Id(e.command_id) +
+                                            " (ends at sim time " + Fmt(e.command_end_time) + ")"));
+    }
+  }
+  SyncJournal();
+  return out;
+}
+
+void Executor::NoteAdmission(const std::string& vehicle_id, std::uint64_t seq, std::uint64_t request_id) {
+  auto it = tracks_.find(vehicle_id);
+  if (it == tracks_.end() || IsReplanId(request_id)) return;
+  VehicleTrack& track = it->second;
+  if (seq > track.newest_seq) {
+    track.newest_seq = seq;
+    track.newest_request_id = request_id;
+  }
+}
+
+StatusUpdate Executor::Finish(const std::string& vehicle_id, VehicleTrack& track, StatusUpdate u) {
+  if (!track.finished.count(u.request_id)) track.finished_order.push_back(u.request_id);
+  track.finished[u.request_id] = u;
+  while (track.finished_order.size() > static_cast<std::size_t>(options_.records_per_vehicle)) {
+    track.finished.erase(track.finished_order.front());
+    track.finished_order.pop_front();
+  }
+  track.awaiting_schedule.erase(u.request_id);
+  if (track.execution && track.execution->request_id == u.request_id) track.execution.reset();
+  if (journal_) {
+    journal_->Append(FinalRecord(u, track.next_command_id));
+    ++journal_appends_;
+    dirty_ = true;
+  }
+  (void)vehicle_id;
+  return u;
+}
+
+Outputs Executor::Preempt(const std::string& vehicle_id, VehicleTrack& track, std::uint64_t by) {
+  Outputs out;
+  if (!track.execution) return out;
+  // Keep the old torques running: the planner predicts the state under them, and the new
+  // schedule replaces them at its start time. Only the old request's lifecycle ends here.
+  StatusUpdate s = MakeStatus(vehicle_id, *track.execution, RequestState::kAborted, "preempted by request " + Id(by));
+  s.superseded_by = by;
+  out.statuses.push_back(Finish(vehicle_id, track, s));
+  return out;
+}
+
 StatusUpdate Executor::MakeStatus(const std::string& vehicle_id, const Execution& e, RequestState state,
                                   std::string reason) const {
   StatusUpdate s;
   s.vehicle_id = vehicle_id;
   s.request_id = e.request_id;
   s.command_id = e.command_id;
+  s.admission_seq = e.seq;
   s.state = state;
   s.reason = std::move(reason);
   s.planned_time = e.planned_time;
@@ -103,20 +315,61 @@ Command Executor::MakeCommand(const std::string& vehicle_id, VehicleTrack& track
   return c;
 }
 
-Outputs Executor::OnOperatorRequest(const std::string& vehicle_id, std::uint64_t request_id, double) {
+Outputs Executor::OnPlannerStatus(const PlannerStatus& p, double wall_time) {
+  Outputs out = FollowPlannerStatus(p, wall_time);
+  SyncJournal();
+  return out;
+}
+
+Outputs Executor::FollowPlannerStatus(const PlannerStatus& p, double wall_time) {
   Outputs out;
-  auto it = tracks_.find(vehicle_id);
-  if (it == tracks_.end() || IsReplanId(request_id)) return out;
+  auto it = tracks_.find(p.vehicle_id);
+  if (it == tracks_.end()) return out;
   VehicleTrack& track = it->second;
-  if (track.execution && track.execution->request_id != request_id) {
-    // Keep the old torques running: the planner predicts the state under them, and the new
-    // schedule replaces them at its start time. Only the old request's lifecycle ends here.
-    Execution& e = *track.execution;
-    out.statuses.push_back(MakeStatus(vehicle_id, e, RequestState::kAborted,
-                                      "preempted by request " + std::to_string(request_id)));
-    finished_requests_.insert({vehicle_id, e.request_id});
-    track.execution.reset();
+  using lifecycle::State;
+  if (IsReplanId(p.request_id)) {
+    if (!track.execution || track.execution->pending_replan != p.request_id) return out;
+    if (p.state == State::kAborted && p.superseded_by != 0) {
+      return Preempt(p.vehicle_id, track, p.superseded_by);  // a newer request was admitted
+    }
+    if (p.state == State::kPlanFailed || p.state == State::kRejected || p.state == State::kAborted) {
+      track.execution->pending_replan.reset();
+      return RequestReplan(p.vehicle_id, track,
+                           "re-plan " + Id(track.execution->replans) + " failed: " + p.reason, wall_time);
+    }
+    return out;
   }
+  if (p.state == State::kReceived) {
+    NoteAdmission(p.vehicle_id, p.admission_seq, p.request_id);
+    if (track.execution && track.execution->seq < p.admission_seq) {
+      out.Append(Preempt(p.vehicle_id, track, p.request_id));
+      SyncJournal();
+    }
+    return out;
+  }
+  if (p.state != State::kPlanned) return out;  // the planner's own finals are not ours
+  // A hand-over: this executor owns the request from now on.
+  const auto done = track.finished.find(p.request_id);
+  if (done != track.finished.end()) {
+    out.statuses.push_back(done->second);  // finished already: say so again (acknowledges)
+    return out;
+  }
+  if (track.execution && track.execution->request_id == p.request_id) return out;
+  NoteAdmission(p.vehicle_id, p.admission_seq, p.request_id);
+  if (p.admission_seq < track.newest_seq) {
+    StatusUpdate s;
+    s.vehicle_id = p.vehicle_id;
+    s.request_id = p.request_id;
+    s.admission_seq = p.admission_seq;
+    s.superseded_by = track.newest_request_id;
+    s.state = RequestState::kAborted;
+    s.reason = "superseded by request " + Id(track.newest_request_id) + " (admitted later); not flown";
+    s.planned_time = p.state == State::kPlanned ? 0.0 : 0.0;
+    out.statuses.push_back(Finish(p.vehicle_id, track, s));
+    SyncJournal();
+    return out;
+  }
+  track.awaiting_schedule.emplace(p.request_id, std::make_pair(p.admission_seq, wall_time));
   return out;
 }
 
@@ -127,17 +380,37 @@ Outputs Executor::OnSchedule(const Schedule& schedule, double wall_time) {
   VehicleTrack& track = it->second;
   if (IsReplanId(schedule.request_id)) {
     if (track.execution && track.execution->pending_replan == schedule.request_id) {
-      return Continue(track, schedule, wall_time);
+      out = Continue(track, schedule, wall_time);
+      SyncJournal();
     }
-    return out;  // a re-plan nobody waits for any more (request finished meanwhile)
+    return out;  // else a re-plan nobody waits for any more (request finished meanwhile)
   }
-  if (finished_requests_.count({schedule.vehicle_id, schedule.request_id})) return out;  // repeat of a finished one
+  const auto done = track.finished.find(schedule.request_id);
+  if (done != track.finished.end()) {
+    out.statuses.push_back(done->second);  // a repeat (retransmission): its final state again
+    return out;
+  }
   if (track.execution && track.execution->request_id == schedule.request_id) return out;  // repeat
-  if (!schedule.optimal) return out;  // the planner reports plan_failed itself
-  if (track.execution) {
-    out.Append(OnOperatorRequest(schedule.vehicle_id, schedule.request_id, wall_time));
+  if (!schedule.optimal) return out;  // the planner's plan_failed is final and its own
+  track.awaiting_schedule.erase(schedule.request_id);
+  NoteAdmission(schedule.vehicle_id, schedule.admission_seq, schedule.request_id);
+  if (schedule.admission_seq < track.newest_seq) {
+    // Solved for an older request than one already admitted: never flown.
+    StatusUpdate s;
+    s.vehicle_id = schedule.vehicle_id;
+    s.request_id = schedule.request_id;
+    s.admission_seq = schedule.admission_seq;
+    s.superseded_by = track.newest_request_id;
+    s.state = RequestState::kAborted;
+    s.planned_time = schedule.final_time;
+    s.reason = "superseded by request " + Id(track.newest_request_id) + " (admitted later); not flown";
+    out.statuses.push_back(Finish(schedule.vehicle_id, track, s));
+    SyncJournal();
+    return out;
   }
+  if (track.execution) out.Append(Preempt(schedule.vehicle_id, track, schedule.request_id));
   out.Append(Start(track, schedule, wall_time));
+  SyncJournal();
   return out;
 }
 
@@ -146,6 +419,7 @@ Outputs Executor::Start(VehicleTrack& track, const Schedule& schedule, double wa
   const std::string& id = schedule.vehicle_id;
   Execution e;
   e.request_id = schedule.request_id;
+  e.seq = schedule.admission_seq;
   e.target = schedule.target;
   e.planned_time = schedule.final_time;
   e.last_telemetry_wall = wall_time;
@@ -178,6 +452,7 @@ Outputs Executor::Start(VehicleTrack& track, const Schedule& schedule, double wa
   ex.first_torque_time = t0;
   Command command = MakeCommand(id, track, schedule, t0);
   ex.last_pointing_error = core::PointingError(ex.target, now.state);
+  JournalExecution(id, track);
   out.commands.push_back(std::move(command));
   out.statuses.push_back(MakeStatus(id, ex, RequestState::kExecuting,
                                     "executing plan: t_f = " + Fmt(schedule.final_time) + ", " +
@@ -206,6 +481,7 @@ Outputs Executor::Continue(VehicleTrack& track, const Schedule& schedule, double
   Outputs out;
   if (e.first_torque_time < 0) e.first_torque_time = t0;
   Command command = MakeCommand(id, track, schedule, t0);
+  JournalExecution(id, track);
   out.commands.push_back(std::move(command));
   out.statuses.push_back(MakeStatus(id, e, RequestState::kExecuting,
                                     "executing re-plan " + std::to_string(e.replans) + ": t_f = " +
@@ -224,9 +500,8 @@ Outputs Executor::Abort(const std::string& vehicle_id, VehicleTrack& track, cons
   hold.hold = true;
   out.commands.push_back(hold);
   e.command_id = hold.command_id;
-  out.statuses.push_back(MakeStatus(vehicle_id, e, RequestState::kAborted, reason + "; zero torque commanded"));
-  finished_requests_.insert({vehicle_id, e.request_id});
-  track.execution.reset();
+  out.statuses.push_back(
+      Finish(vehicle_id, track, MakeStatus(vehicle_id, e, RequestState::kAborted, reason + "; zero torque commanded")));
   return out;
 }
 
@@ -239,7 +514,7 @@ Outputs Executor::RequestReplan(const std::string& vehicle_id, VehicleTrack& tra
   }
   Outputs out;
   e.replans += 1;
-  const std::uint64_t replan_id = (std::uint64_t{1} << 63) | next_replan_serial_++;
+  const std::uint64_t replan_id = NextReplanId();
   e.pending_replan = replan_id;
   e.pending_since_wall = wall_time;
   ReplanRequest r;
@@ -254,29 +529,24 @@ Outputs Executor::RequestReplan(const std::string& vehicle_id, VehicleTrack& tra
   return out;
 }
 
-Outputs Executor::OnPlannerFailure(const std::string& vehicle_id, std::uint64_t request_id,
-                                   const std::string& reason, double wall_time) {
-  auto it = tracks_.find(vehicle_id);
-  if (it == tracks_.end() || !it->second.execution) return {};
-  VehicleTrack& track = it->second;
-  if (track.execution->pending_replan == request_id) {
-    track.execution->pending_replan.reset();
-    return RequestReplan(vehicle_id, track,
-                         "re-plan " + std::to_string(track.execution->replans) + " failed: " + reason, wall_time);
-  }
-  return {};
-}
-
 Outputs Executor::OnPlantRefusal(const std::string& vehicle_id, std::uint64_t command_id,
                                  const std::string& reason, double) {
   auto it = tracks_.find(vehicle_id);
   if (it == tracks_.end() || !it->second.execution) return {};
   VehicleTrack& track = it->second;
   if (track.execution->command_id != command_id) return {};
-  return Abort(vehicle_id, track, "plant refused command " + std::to_string(command_id) + ": " + reason);
+  Outputs out = Abort(vehicle_id, track, "plant refused command " + std::to_string(command_id) + ": " + reason);
+  SyncJournal();
+  return out;
 }
 
 Outputs Executor::OnTelemetry(const TelemetrySample& sample, double wall_time) {
+  Outputs out = FollowTelemetry(sample, wall_time);
+  SyncJournal();  // a final state or a command is durable before it is published
+  return out;
+}
+
+Outputs Executor::FollowTelemetry(const TelemetrySample& sample, double wall_time) {
   auto it = tracks_.find(sample.vehicle_id);
   if (it == tracks_.end()) return {};
   VehicleTrack& track = it->second;
@@ -328,9 +598,8 @@ Outputs Executor::OnTelemetry(const TelemetrySample& sample, double wall_time) {
                                    "at rest and aligned: pointing error " + Fmt(e.last_pointing_error, 3) +
                                        " rad after " + std::to_string(e.replans) + " re-plans");
     done.achieved_time = e.command_end_time - e.first_torque_time;
-    out.statuses.push_back(done);
-    finished_requests_.insert({sample.vehicle_id, e.request_id});
-    track.execution.reset();
+    out.statuses.push_back(Finish(sample.vehicle_id, track, done));
+    SyncJournal();
     return out;
   }
   if (sample.sim_time >= e.command_end_time + options_.settle_time) {
@@ -345,6 +614,18 @@ Outputs Executor::OnTelemetry(const TelemetrySample& sample, double wall_time) {
 Outputs Executor::Tick(double wall_time) {
   Outputs out;
   for (auto& [id, track] : tracks_) {
+    for (auto a = track.awaiting_schedule.begin(); a != track.awaiting_schedule.end();) {
+      const auto [request_id, since] = *a++;
+      if (wall_time - since.second <= options_.schedule_timeout_s) continue;
+      StatusUpdate s;
+      s.vehicle_id = id;
+      s.request_id = request_id;
+      s.admission_seq = since.first;
+      s.state = RequestState::kAborted;
+      s.reason = "the planner reported it planned, but its schedule did not arrive within " +
+                 Fmt(options_.schedule_timeout_s, 3) + " s";
+      out.statuses.push_back(Finish(id, track, s));  // erases it from awaiting_schedule
+    }
     if (!track.execution) continue;
     Execution& e = *track.execution;
     if (e.awaiting_telemetry) {
@@ -366,6 +647,7 @@ Outputs Executor::Tick(double wall_time) {
                                       Fmt(options_.replan_timeout_s, 3) + " s"));
     }
   }
+  SyncJournal();
   return out;
 }
 

@@ -43,6 +43,18 @@ struct FakePlant {
   }
 };
 
+PlannerStatus Planner(std::uint64_t request_id, lifecycle::State state, std::uint64_t seq = 0,
+                      std::string reason = "", std::uint64_t superseded_by = 0) {
+  PlannerStatus p;
+  p.vehicle_id = "sc-a";
+  p.request_id = request_id;
+  p.state = state;
+  p.admission_seq = seq;
+  p.reason = std::move(reason);
+  p.superseded_by = superseded_by;
+  return p;
+}
+
 ExecutorOptions Options() {
   ExecutorOptions o;
   o.lead_time = 0.05;
@@ -162,13 +174,15 @@ TEST(Executor, FailedReplansAreRetriedWithinTheBudget) {
   std::vector<ReplanRequest> replans;
   while (replans.empty() && plant.t < 5) replans = ex.OnTelemetry(plant.Step(0.01), wall += 0.01).replans;
   ASSERT_EQ(replans.size(), 1u);
-  Outputs retry = ex.OnPlannerFailure("sc-a", replans[0].request_id, "not_converged: no extremal", wall);
+  using lifecycle::State;
+  Outputs retry =
+      ex.OnPlannerStatus(Planner(replans[0].request_id, State::kPlanFailed, 0, "not_converged: no extremal"), wall);
   ASSERT_EQ(retry.replans.size(), 1u);
   EXPECT_NE(retry.replans[0].request_id, replans[0].request_id);
   EXPECT_NE(retry.statuses.at(0).reason.find("re-plan 1 failed: not_converged"), std::string::npos);
   // The old failure reported again (schedule and status both say so) changes nothing.
-  EXPECT_TRUE(ex.OnPlannerFailure("sc-a", replans[0].request_id, "again", wall).statuses.empty());
-  Outputs last = ex.OnPlannerFailure("sc-a", retry.replans[0].request_id, "not_converged", wall);
+  EXPECT_TRUE(ex.OnPlannerStatus(Planner(replans[0].request_id, State::kPlanFailed, 0, "again"), wall).statuses.empty());
+  Outputs last = ex.OnPlannerStatus(Planner(retry.replans[0].request_id, State::kPlanFailed, 0, "not_converged"), wall);
   ASSERT_EQ(last.statuses.size(), 1u);
   EXPECT_EQ(last.statuses[0].state, RequestState::kAborted);
   EXPECT_NE(last.statuses[0].reason.find("re-plan limit reached (2)"), std::string::npos) << last.statuses[0].reason;
@@ -219,22 +233,141 @@ TEST(Executor, NewRequestPreemptsTheRunningOne) {
   Executor ex({{"sc-a", ModelA()}}, Options());
   FakePlant plant;
   ex.OnTelemetry(plant.Step(0.01), 0.0);
-  plant.Apply(ex.OnSchedule(BangBangA(1, 1.0), 0.0).commands.at(0));
+  Schedule first = BangBangA(1, 1.0);
+  first.admission_seq = 1;
+  plant.Apply(ex.OnSchedule(first, 0.0).commands.at(0));
   for (int i = 0; i < 50; ++i) ex.OnTelemetry(plant.Step(0.01), 0.01 * i);
-  Outputs pre = ex.OnOperatorRequest("sc-a", 2, 0.5);
+  // The planner's acceptance of an older (or the same) admission changes nothing ...
+  EXPECT_TRUE(ex.OnPlannerStatus(Planner(1, lifecycle::State::kReceived, 1), 0.5).statuses.empty());
+  // ... a newer one preempts.
+  Outputs pre = ex.OnPlannerStatus(Planner(2, lifecycle::State::kReceived, 2), 0.5);
   ASSERT_EQ(pre.statuses.size(), 1u);
   EXPECT_EQ(pre.statuses[0].request_id, 1u);
   EXPECT_EQ(pre.statuses[0].state, RequestState::kAborted);
   EXPECT_EQ(pre.statuses[0].reason, "preempted by request 2");
   EXPECT_TRUE(pre.commands.empty());  // old torques keep running until the new plan starts
+  EXPECT_EQ(pre.statuses[0].superseded_by, 2u);
   Schedule next = BangBangA(2, 0.5);
+  next.admission_seq = 2;
   next.plan_start_sim_time = plant.t + 0.1;
   next.initial_state = plant.x;
   Outputs started = ex.OnSchedule(next, 0.5);
   ASSERT_EQ(started.commands.size(), 1u);
   EXPECT_EQ(started.commands[0].request_id, 2u);
-  // A late schedule of the preempted request is ignored.
-  EXPECT_TRUE(ex.OnSchedule(BangBangA(1, 1.0), 0.6).commands.empty());
+  // A late schedule of the preempted request is answered with its final state again, never flown.
+  Outputs late = ex.OnSchedule(first, 0.6);
+  EXPECT_TRUE(late.commands.empty());
+  ASSERT_EQ(late.statuses.size(), 1u);
+  EXPECT_EQ(late.statuses[0].state, RequestState::kAborted);
+  EXPECT_EQ(late.statuses[0].reason, "preempted by request 2");
+}
+
+// The ordering bug of issue 7: a schedule solved later for an older request must never be
+// flown once a newer request was admitted, whatever order the messages arrive in.
+TEST(Executor, OlderScheduleArrivingAfterANewerAdmissionIsClosedNotFlown) {
+  Executor ex({{"sc-a", ModelA()}}, Options());
+  FakePlant plant;
+  ex.OnTelemetry(plant.Step(0.01), 0.0);
+  Schedule newer = BangBangA(20, 0.5);
+  newer.admission_seq = 5;
+  ASSERT_EQ(ex.OnSchedule(newer, 0.0).commands.size(), 1u);
+  Schedule older = BangBangA(10, 1.0);
+  older.admission_seq = 4;
+  Outputs out = ex.OnSchedule(older, 0.1);
+  EXPECT_TRUE(out.commands.empty());
+  ASSERT_EQ(out.statuses.size(), 1u);
+  EXPECT_EQ(out.statuses[0].request_id, 10u);
+  EXPECT_EQ(out.statuses[0].state, RequestState::kAborted);
+  EXPECT_EQ(out.statuses[0].superseded_by, 20u);
+  EXPECT_EQ(ex.ExecutingRequest("sc-a"), 20u);
+  // The same when only the newer acceptance was seen (its schedule still on the way).
+  Executor ex2({{"sc-a", ModelA()}}, Options());
+  ex2.OnTelemetry(plant.Step(0.01), 0.0);
+  ex2.OnPlannerStatus(Planner(20, lifecycle::State::kReceived, 5), 0.0);
+  Outputs out2 = ex2.OnSchedule(older, 0.0);
+  EXPECT_TRUE(out2.commands.empty());
+  EXPECT_FALSE(ex2.IsExecuting("sc-a"));
+}
+
+TEST(Executor, PlannedStatusWithoutScheduleTimesOutWithAReason) {
+  Executor ex({{"sc-a", ModelA()}}, Options());
+  EXPECT_TRUE(ex.OnPlannerStatus(Planner(3, lifecycle::State::kPlanned, 1), 0.0).statuses.empty());
+  EXPECT_TRUE(ex.Tick(4.0).statuses.empty());
+  Outputs out = ex.Tick(5.5);
+  ASSERT_EQ(out.statuses.size(), 1u);
+  EXPECT_EQ(out.statuses[0].state, RequestState::kAborted);
+  EXPECT_NE(out.statuses[0].reason.find("schedule did not arrive"), std::string::npos);
+  EXPECT_TRUE(ex.Tick(10.0).statuses.empty());  // once
+}
+
+TEST(Executor, RestartAdoptsTheManoeuvreInFlightAndRemembersFinishedRequests) {
+  journal::MemoryJournal journal;
+  FakePlant plant;
+  Command command;
+  {
+    Executor ex({{"sc-a", ModelA()}}, Options(), &journal);
+    ex.Recover(0.0);
+    ex.OnTelemetry(plant.Step(0.01), 0.0);
+    Schedule done = BangBangA(1, 0.2);
+    done.admission_seq = 1;
+    plant.Apply(ex.OnSchedule(done, 0.0).commands.at(0));
+    double wall = 0.0;
+    Outputs out;
+    while (out.statuses.empty() && plant.t < 5) out = ex.OnTelemetry(plant.Step(0.01), wall += 0.01);
+    ASSERT_EQ(out.statuses.at(0).state, RequestState::kCompleted);
+    Schedule flying = BangBangA(2, kPi / 2);  // a quarter turn from where it stopped
+    flying.admission_seq = 2;
+    flying.initial_state = plant.x;
+    flying.target = core::Target{plant.x(0) + kPi / 2, 100.0};
+    command = ex.OnSchedule(flying, wall).commands.at(0);
+    plant.Apply(command);
+    for (int i = 0; i < 30; ++i) ex.OnTelemetry(plant.Step(0.01), wall += 0.01);
+    journal.Crash();  // SIGKILL: what was synced survives
+  }
+  Executor again({{"sc-a", ModelA()}}, Options(), &journal);
+  Outputs recovered = again.Recover(10.0);
+  EXPECT_EQ(again.ExecutingRequest("sc-a"), 2u);
+  bool republished = false;
+  for (const auto& s : recovered.statuses) republished |= s.request_id == 1 && s.state == RequestState::kCompleted;
+  EXPECT_TRUE(republished);
+  // The durable schedule of the finished request replayed to the new executor: not flown again.
+  Schedule done = BangBangA(1, 0.2);
+  done.admission_seq = 1;
+  EXPECT_TRUE(again.OnSchedule(done, 10.0).commands.empty());
+  // The adopted manoeuvre completes, with no second command.
+  Outputs out;
+  double wall = 10.0;
+  while (plant.t < 10) {
+    out = again.OnTelemetry(plant.Step(0.01), wall += 0.01);
+    ASSERT_TRUE(out.commands.empty());
+    if (!out.statuses.empty()) break;
+  }
+  ASSERT_EQ(out.statuses.size(), 1u);
+  EXPECT_EQ(out.statuses[0].request_id, 2u);
+  EXPECT_EQ(out.statuses[0].state, RequestState::kCompleted) << out.statuses[0].reason;
+  // Command ids continue above those sent before the crash.
+  FakePlant p2;
+  again.OnTelemetry(p2.Step(0.01), wall);
+  Schedule third = BangBangA(3, 0.3);
+  third.admission_seq = 3;
+  Outputs started = again.OnSchedule(third, wall);
+  ASSERT_EQ(started.commands.size(), 1u);
+  EXPECT_GT(started.commands[0].command_id, command.command_id);
+}
+
+TEST(Executor, FinishedRecordsAreBounded) {
+  ExecutorOptions o = Options();
+  o.records_per_vehicle = 16;
+  Executor ex({{"sc-a", ModelA()}}, o);
+  FakePlant plant;
+  ex.OnTelemetry(plant.Step(0.01), 0.0);
+  for (std::uint64_t id = 1; id <= 200; ++id) {
+    ex.OnPlannerStatus(Planner(id, lifecycle::State::kReceived, id), 0.0);
+    Schedule s = BangBangA(id, 0.5);
+    s.admission_seq = id;
+    ex.OnSchedule(s, 0.0);
+  }
+  EXPECT_LE(ex.RecordCount(), 16u);
 }
 
 TEST(Executor, RejectsInvalidOptionsNamingTheField) {

@@ -116,11 +116,11 @@ int RunDemo(const DemoOptions& o) {
   bool accepted = false;
   while (!final_sample && time_left().count() > 0 && !dds::ShutdownRequested()) {
     for (const msg::RetargetStatus& s : statuses.TakeAll()) {
-      if (s.source() != "plant_sim" || s.command_id() != command.command_id) continue;
+      if (s.source() != msg::StatusSource::SOURCE_PLANT_SIM || s.command_id() != command.command_id) continue;
       std::printf("plant_sim_demo: plant_sim %s: %s\n", std::string(dds::ToString(s.state())).c_str(),
                   s.reason().to_string().c_str());
-      if (s.state() == msg::RetargetState::EXECUTING) accepted = true;
-      if (s.state() == msg::RetargetState::REJECTED || s.state() == msg::RetargetState::ABORTED) return 1;
+      if (s.state() == msg::RetargetState::COMMAND_ACCEPTED) accepted = true;
+      if (s.state() == msg::RetargetState::COMMAND_REFUSED) return 1;
     }
     std::optional<msg::Telemetry> t = telemetry.WaitFor(std::min(time_left(), std::chrono::milliseconds(100)));
     if (!t) continue;

@@ -69,7 +69,7 @@ class Client {
     while (std::chrono::steady_clock::now() < until) {
       for (msg::RetargetStatus& s : statuses_.TakeAll()) seen_.push_back(s);
       for (const msg::RetargetStatus& s : seen_) {
-        if (s.source() == "plant_sim" && s.command_id() == command_id) return s;
+        if (s.source() == msg::StatusSource::SOURCE_PLANT_SIM && s.command_id() == command_id) return s;
       }
       std::this_thread::sleep_for(milliseconds(5));
     }
@@ -144,7 +144,7 @@ TEST(PlantSimProcess, RefusesBadCommandsThenFlysTheAnalyticModelASlew) {
     client.Send(CommandFor(b.vehicle, ++id, segments));
     const std::optional<msg::RetargetStatus> status = client.StatusOf(id);
     ASSERT_TRUE(status) << b.reason << "\n" << sim.Describe();
-    EXPECT_EQ(status->state(), msg::RetargetState::REJECTED) << status->reason().to_string();
+    EXPECT_EQ(status->state(), msg::RetargetState::COMMAND_REFUSED) << status->reason().to_string();
     EXPECT_EQ(status->vehicle_id(), b.vehicle);
     EXPECT_NE(status->reason().to_string().find(b.reason), std::string::npos) << status->reason().to_string();
   }
@@ -164,7 +164,7 @@ TEST(PlantSimProcess, RefusesBadCommandsThenFlysTheAnalyticModelASlew) {
   client.Send(CommandFor("sc-a", ++id, slew.segments));
   const std::optional<msg::RetargetStatus> accepted = client.StatusOf(id);
   ASSERT_TRUE(accepted) << sim.Describe();
-  EXPECT_EQ(accepted->state(), msg::RetargetState::EXECUTING) << accepted->reason().to_string();
+  EXPECT_EQ(accepted->state(), msg::RetargetState::COMMAND_ACCEPTED) << accepted->reason().to_string();
 
   // Follow the telemetry until well after the end.
   const double end = start + tf;

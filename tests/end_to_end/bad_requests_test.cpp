@@ -99,12 +99,12 @@ TEST(EndToEnd, PlantRefusesBadCommandsWithReasonsAndKeepsRunning) {
     std::optional<msg::RetargetStatus> refusal;
     for (int i = 0; i < 300 && !refusal; ++i) {
       for (const auto& st : system.AllStatuses()) {
-        if (st.source() == "plant_sim" && st.command_id() == command_id) refusal = st;
+        if (st.source() == msg::StatusSource::SOURCE_PLANT_SIM && st.command_id() == command_id) refusal = st;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     ASSERT_TRUE(refusal) << c.reason << "\n" << system.Describe();
-    EXPECT_EQ(refusal->state(), msg::RetargetState::REJECTED);
+    EXPECT_EQ(refusal->state(), msg::RetargetState::COMMAND_REFUSED);
     EXPECT_NE(refusal->reason().to_string().find(c.reason), std::string::npos) << refusal->reason().to_string();
   }
   // Nothing moved and telemetry still flows.

@@ -23,7 +23,7 @@ TEST(EndToEnd, NominalRetargetOfEachModelCompletesOnTheMinimumTime) {
     // it accepts) went through received, planned, executing, completed in that order.
     std::vector<msg::RetargetState> seen;
     for (const auto& s : h.statuses) {
-      if (s.source() == "plant_sim") continue;
+      if (s.source() == msg::StatusSource::SOURCE_PLANT_SIM) continue;
       if (seen.empty() || seen.back() != s.state()) seen.push_back(s.state());
     }
     const std::vector<msg::RetargetState> expected = {msg::RetargetState::RECEIVED, msg::RetargetState::PLANNED,

@@ -53,7 +53,9 @@ class System {
   /// `edit` may change the copied config folder before the processes start.
   explicit System(const std::string& test_name,
                   const std::function<void(const std::string& config_dir)>& edit = nullptr)
-      : domain_(test::UniqueDomainId(test_name)), config_dir_(test::MakeTempDir("retarget-e2e-config")) {
+      : domain_(test::UniqueDomainId(test_name)),
+        config_dir_(test::MakeTempDir("retarget-e2e-config")),
+        state_dir_(test::MakeTempDir("retarget-e2e-state")) {
     for (const char* file : {"vehicles.yaml", "plant_sim.yaml", "planner.yaml", "executor.yaml", "dds_profiles.xml"}) {
       std::ofstream(config_dir_ + "/" + file) << test::ReadFile(std::string(RETARGET_TEST_CONFIG_DIR) + "/" + file);
     }
@@ -103,6 +105,7 @@ class System {
   test::ChildProcess& executor() { return *executor_; }
 
   void StartPlant() { plant_ = Start("plant_sim", RETARGET_PROCESS_PLANT_SIM); }
+  void StartExecutor() { executor_ = Start("executor", RETARGET_PROCESS_EXECUTOR); }
   void StartPlanner() { planner_ = Start("planner", RETARGET_PROCESS_PLANNER); }
 
   /// Sends a request; returns its id.
@@ -208,14 +211,19 @@ class System {
 
  private:
   std::unique_ptr<test::ChildProcess> Start(const std::string& name, const std::string& binary) {
-    auto child = std::make_unique<test::ChildProcess>(std::vector<std::string>{
-        binary, "--domain-id", std::to_string(domain_), "--config", config_dir_, "--duration", "150"});
+    // Each process keeps its journal in a folder of this system's own, the same folder
+    // across restarts of the process (docs/PROTOCOL.md).
+    std::vector<std::string> argv{binary, "--domain-id", std::to_string(domain_), "--config", config_dir_,
+                                  "--duration", "150"};
+    if (name != "plant_sim") argv.insert(argv.end(), {"--state-dir", state_dir_ + "/" + name});  // the plant keeps none
+    auto child = std::make_unique<test::ChildProcess>(argv);
     EXPECT_TRUE(child->WaitForStdout(name + ": ready", std::chrono::seconds(20))) << child->Describe();
     return child;
   }
 
   int domain_;
   std::string config_dir_;
+  std::string state_dir_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<msg::RetargetRequest>> requests_;
   std::unique_ptr<dds::Writer<msg::TorqueCommand>> commands_;
@@ -235,7 +243,7 @@ class System {
 inline std::string ShowHistory(const RequestHistory& h) {
   std::string out;
   for (const auto& s : h.statuses) {
-    out += "  [" + s.source() + "] " + std::string(dds::ToString(s.state())) + ": " + s.reason().to_string() + "\n";
+    out += "  [" + std::string(dds::ToString(s.source())) + "] " + std::string(dds::ToString(s.state())) + ": " + s.reason().to_string() + "\n";
   }
   return out.empty() ? "  (no status)\n" : out;
 }
@@ -243,7 +251,7 @@ inline std::string ShowHistory(const RequestHistory& h) {
 /// Readable summary of a final status for assertion messages.
 inline std::string Show(const std::optional<msg::RetargetStatus>& s) {
   if (!s) return "no final status";
-  return std::string(dds::ToString(s->state())) + " [" + s->source() + "]: " + s->reason().to_string() +
+  return std::string(dds::ToString(s->state())) + " [" + std::string(dds::ToString(s->source())) + "]: " + s->reason().to_string() +
          " (planned " + std::to_string(s->planned_time()) + ", achieved " + std::to_string(s->achieved_time()) +
          ", error " + std::to_string(s->pointing_error_rad()) + ", replans " + std::to_string(s->replan_count()) + ")";
 }

@@ -61,7 +61,7 @@ std::string Describe(const msg::Telemetry& t) {
 
 std::string Describe(const msg::RetargetStatus& s) {
   std::ostringstream out;
-  out << s.vehicle_id() << " request " << s.request_id() << " [" << s.source() << "] " << StateName(s.state())
+  out << s.vehicle_id() << " request " << s.request_id() << " [" << dds::ToString(s.source()) << "] " << StateName(s.state())
       << ": " << s.reason().c_str();
   return out.str();
 }
@@ -93,7 +93,7 @@ std::string ToJson(const msg::RetargetStatus& s) {
   nlohmann::json j;
   j["vehicle"] = s.vehicle_id();
   j["request_id"] = s.request_id();
-  j["source"] = s.source();
+  j["source"] = std::string(dds::ToString(s.source()));
   j["state"] = StateName(s.state());
   j["reason"] = s.reason().to_string();
   j["planned_time"] = s.planned_time();

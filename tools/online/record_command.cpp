@@ -110,7 +110,7 @@ int RunRecord(const RecordArgs& args) {
           << s.command_id() << "," << Quote(std::string(StateName(s.state())) + ": " + s.reason().to_string())
           << "\n";
       ++rows;
-      if (args.until_final && s.source() == "executor" && dds::IsFinal(s.state())) finished = true;
+      if (args.until_final && s.source() == msg::StatusSource::SOURCE_EXECUTOR && dds::IsFinal(s.state())) finished = true;
     }
     out.flush();
   }

@@ -103,7 +103,7 @@ double WallClockSeconds() {
 
 namespace {
 
-constexpr std::array<std::pair<msg::RetargetState, std::string_view>, 7> kStateNames{{
+constexpr std::array<std::pair<msg::RetargetState, std::string_view>, 9> kStateNames{{
     {msg::RetargetState::RECEIVED, "received"},
     {msg::RetargetState::REJECTED, "rejected"},
     {msg::RetargetState::PLANNED, "planned"},
@@ -111,6 +111,15 @@ constexpr std::array<std::pair<msg::RetargetState, std::string_view>, 7> kStateN
     {msg::RetargetState::EXECUTING, "executing"},
     {msg::RetargetState::COMPLETED, "completed"},
     {msg::RetargetState::ABORTED, "aborted"},
+    {msg::RetargetState::COMMAND_ACCEPTED, "command_accepted"},
+    {msg::RetargetState::COMMAND_REFUSED, "command_refused"},
+}};
+
+constexpr std::array<std::pair<msg::StatusSource, std::string_view>, 4> kSourceNames{{
+    {msg::StatusSource::SOURCE_PLANNER, "planner"},
+    {msg::StatusSource::SOURCE_EXECUTOR, "executor"},
+    {msg::StatusSource::SOURCE_PLANT_SIM, "plant_sim"},
+    {msg::StatusSource::SOURCE_OTHER, "other"},
 }};
 
 constexpr std::array<std::pair<msg::InitialState, std::string_view>, 2> kInitialStateNames{{
@@ -137,6 +146,13 @@ std::optional<msg::RetargetState> RetargetStateFromString(std::string_view name)
 bool IsFinal(msg::RetargetState state) {
   return state == msg::RetargetState::REJECTED || state == msg::RetargetState::PLAN_FAILED ||
          state == msg::RetargetState::COMPLETED || state == msg::RetargetState::ABORTED;
+}
+
+std::string_view ToString(msg::StatusSource source) {
+  for (const auto& [value, name] : kSourceNames) {
+    if (value == source) return name;
+  }
+  return "unknown";
 }
 
 std::string_view ToString(msg::InitialState initial_state) {

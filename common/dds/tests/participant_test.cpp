@@ -48,7 +48,7 @@ msg::RetargetStatus Status(const std::string& vehicle, unsigned long long reques
   msg::RetargetStatus status;
   status.vehicle_id(vehicle);
   status.request_id(request_id);
-  status.source("test");
+  status.source(msg::StatusSource::SOURCE_OTHER);
   status.state(msg::RetargetState::RECEIVED);
   status.reason("unit test");
   return status;

@@ -69,7 +69,7 @@ inline msg::RetargetStatus ProbeStatus(const std::string& vehicle, int id) {
   msg::RetargetStatus status;
   status.vehicle_id(vehicle);
   status.request_id(static_cast<unsigned long long>(id));
-  status.source("probe");
+  status.source(msg::StatusSource::SOURCE_OTHER);
   status.state(msg::RetargetState::EXECUTING);
   status.reason("probe status " + std::to_string(id));
   status.planned_time(1.5 * id);

@@ -22,7 +22,8 @@ TEST(StateNames, EveryRetargetStateRoundTrips) {
       {msg::RetargetState::RECEIVED, "received"},   {msg::RetargetState::REJECTED, "rejected"},
       {msg::RetargetState::PLANNED, "planned"},     {msg::RetargetState::PLAN_FAILED, "plan_failed"},
       {msg::RetargetState::EXECUTING, "executing"}, {msg::RetargetState::COMPLETED, "completed"},
-      {msg::RetargetState::ABORTED, "aborted"},
+      {msg::RetargetState::ABORTED, "aborted"},     {msg::RetargetState::COMMAND_ACCEPTED, "command_accepted"},
+      {msg::RetargetState::COMMAND_REFUSED, "command_refused"},
   };
   for (const auto& [state, name] : expected) {
     EXPECT_EQ(ToString(state), name);
@@ -42,6 +43,16 @@ TEST(StateNames, FinalStates) {
   EXPECT_TRUE(IsFinal(msg::RetargetState::PLAN_FAILED));
   EXPECT_TRUE(IsFinal(msg::RetargetState::COMPLETED));
   EXPECT_TRUE(IsFinal(msg::RetargetState::ABORTED));
+  // The plant's reports on commands are not request states.
+  EXPECT_FALSE(IsFinal(msg::RetargetState::COMMAND_ACCEPTED));
+  EXPECT_FALSE(IsFinal(msg::RetargetState::COMMAND_REFUSED));
+}
+
+TEST(StateNames, SourceNames) {
+  EXPECT_EQ(ToString(msg::StatusSource::SOURCE_PLANNER), "planner");
+  EXPECT_EQ(ToString(msg::StatusSource::SOURCE_EXECUTOR), "executor");
+  EXPECT_EQ(ToString(msg::StatusSource::SOURCE_PLANT_SIM), "plant_sim");
+  EXPECT_EQ(ToString(static_cast<msg::StatusSource>(42)), "unknown");
 }
 
 TEST(StateNames, InitialStateRoundTrips) {

@@ -21,6 +21,7 @@ executor::Schedule FromMessage(const msg::TorqueSchedule& m) {
   executor::Schedule s;
   s.vehicle_id = m.vehicle_id();
   s.request_id = m.request_id();
+  s.admission_seq = m.admission_seq();
   s.optimal = m.optimal();
   s.reason = m.reason().to_string();
   s.target = core::Target{m.target_angle_rad(), m.target_distance()};
@@ -40,23 +41,30 @@ msg::RetargetState ToMessageState(executor::RequestState state) {
   return msg::RetargetState::ABORTED;
 }
 
+std::optional<lifecycle::State> FromMessageState(msg::RetargetState state) {
+  switch (state) {
+    case msg::RetargetState::RECEIVED: return lifecycle::State::kReceived;
+    case msg::RetargetState::REJECTED: return lifecycle::State::kRejected;
+    case msg::RetargetState::PLANNED: return lifecycle::State::kPlanned;
+    case msg::RetargetState::PLAN_FAILED: return lifecycle::State::kPlanFailed;
+    case msg::RetargetState::EXECUTING: return lifecycle::State::kExecuting;
+    case msg::RetargetState::COMPLETED: return lifecycle::State::kCompleted;
+    case msg::RetargetState::ABORTED: return lifecycle::State::kAborted;
+    default: return std::nullopt;
+  }
+}
+
 }  // namespace
 
 // LoadNodeOptions: executor_settings.cpp.
 
 ExecutorNode::ExecutorNode(dds::Participant& participant, const config::Fleet& fleet, NodeOptions options)
     : options_(options),
-      started_wall_(dds::WallClockSeconds()),
-      executor_(Vehicles(fleet), options.executor),
-      // Durable, so a schedule published while this reader was still being matched is not
-      // lost; Run() ignores those stamped before this executor started (not ours to execute).
+      journal_(options.state_dir + "/journal.log"),
+      executor_(Vehicles(fleet), options.executor, &journal_),
       schedules_(participant),
       telemetry_(participant),
-      statuses_(participant, [] {
-        dds::ReaderOptions<msg::RetargetStatus> o;
-        o.receive_durable_history = false;
-        return o;
-      }()),
+      statuses_(participant),
       commands_(participant),
       status_(participant),
       replans_(participant) {}
@@ -90,8 +98,10 @@ void ExecutorNode::Publish(executor::Outputs outputs) {
     m.vehicle_id(u.vehicle_id);
     m.request_id(u.request_id);
     m.command_id(u.command_id);
+    m.admission_seq(u.admission_seq);
+    m.superseded_by(u.superseded_by);
     m.stamp_s(dds::WallClockSeconds());
-    m.source("executor");
+    m.source(msg::StatusSource::SOURCE_EXECUTOR);
     m.state(ToMessageState(u.state));
     m.reason(u.reason);
     m.planned_time(u.planned_time);
@@ -106,13 +116,51 @@ void ExecutorNode::Publish(executor::Outputs outputs) {
   std::fflush(stdout);
 }
 
+void ExecutorNode::Process(std::vector<msg::TorqueSchedule> schedules, std::vector<msg::RetargetStatus> statuses,
+                           double now) {
+  // Newest admissions of the batch first: an older schedule of the same batch is then
+  // closed as superseded instead of being started and preempted at once.
+  for (const msg::TorqueSchedule& s : schedules) executor_.NoteAdmission(s.vehicle_id(), s.admission_seq(), s.request_id());
+  for (const msg::RetargetStatus& s : statuses) {
+    if (s.source() == msg::StatusSource::SOURCE_PLANNER && s.state() == msg::RetargetState::RECEIVED) {
+      executor_.NoteAdmission(s.vehicle_id(), s.admission_seq(), s.request_id());
+    }
+  }
+  for (const msg::TorqueSchedule& s : schedules) Publish(executor_.OnSchedule(FromMessage(s), now));
+  for (const msg::RetargetStatus& s : statuses) {
+    if (s.source() == msg::StatusSource::SOURCE_PLANNER) {
+      const std::optional<lifecycle::State> state = FromMessageState(s.state());
+      if (!state) continue;
+      executor::PlannerStatus p;
+      p.vehicle_id = s.vehicle_id();
+      p.request_id = s.request_id();
+      p.admission_seq = s.admission_seq();
+      p.superseded_by = s.superseded_by();
+      p.state = *state;
+      p.reason = s.reason().to_string();
+      Publish(executor_.OnPlannerStatus(p, now));
+    } else if (s.source() == msg::StatusSource::SOURCE_PLANT_SIM && s.command_id() != 0 &&
+               s.state() == msg::RetargetState::COMMAND_REFUSED) {
+      Publish(executor_.OnPlantRefusal(s.vehicle_id(), s.command_id(), s.reason().to_string(), now));
+    }
+  }
+}
+
 void ExecutorNode::Run(const std::function<bool()>& keep_running) {
-  std::printf("executor: ready\n");
+  // Collect the durable history (schedules and statuses published while this executor was
+  // down) before acting on any of it.
+  const auto settle_until =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(options_.startup_settle_s);
+  while (keep_running() && std::chrono::steady_clock::now() < settle_until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  Publish(executor_.Recover(dds::WallClockSeconds()));
+  std::printf("executor: ready (journal %s)\n", journal_.path().c_str());
   std::fflush(stdout);
   const auto period = std::chrono::duration<double>(options_.loop_period_s);
   while (keep_running()) {
     const auto next = std::chrono::steady_clock::now() + period;
-    const double now = dds::WallClockSeconds();
+    const double now = dds::WallClockSeconds();  // this process's clock only
     for (const msg::Telemetry& t : telemetry_.TakeAll()) {
       executor::TelemetrySample sample;
       sample.vehicle_id = t.vehicle_id();
@@ -120,25 +168,7 @@ void ExecutorNode::Run(const std::function<bool()>& keep_running) {
       sample.state = dds::ToState(t.state());
       Publish(executor_.OnTelemetry(sample, now));
     }
-    for (const msg::TorqueSchedule& s : schedules_.TakeAll()) {
-      if (s.stamp_s() < started_wall_) continue;  // published before this executor started
-      Publish(executor_.OnSchedule(FromMessage(s), now));
-    }
-    for (const msg::RetargetStatus& s : statuses_.TakeAll()) {
-      const std::string source = s.source();
-      if (source == "planner" && s.state() == msg::RetargetState::RECEIVED &&
-          !executor::Executor::IsReplanId(s.request_id())) {
-        // A new operator request the planner accepted preempts the vehicle's running one
-        // (a rejected request never does).
-        Publish(executor_.OnOperatorRequest(s.vehicle_id(), s.request_id(), now));
-      } else if (source == "planner" && (s.state() == msg::RetargetState::PLAN_FAILED ||
-                                         s.state() == msg::RetargetState::REJECTED)) {
-        Publish(executor_.OnPlannerFailure(s.vehicle_id(), s.request_id(), s.reason().to_string(), now));
-      } else if (source == "plant_sim" && s.command_id() != 0 &&
-                 (s.state() == msg::RetargetState::REJECTED || s.state() == msg::RetargetState::ABORTED)) {
-        Publish(executor_.OnPlantRefusal(s.vehicle_id(), s.command_id(), s.reason().to_string(), now));
-      }
-    }
+    Process(schedules_.TakeAll(), statuses_.TakeAll(), now);
     Publish(executor_.Tick(now));
     std::this_thread::sleep_until(next);
   }

@@ -23,13 +23,17 @@ Request FromMessage(const msg::RetargetRequest& m) {
   return r;
 }
 
-std::string Describe(const Request& r) {
-  std::ostringstream out;
-  out.precision(6);
-  out << "Psi = " << r.target_angle_rad * 180.0 / M_PI << " deg, R = " << r.target_distance << ", from "
-      << (r.from_current_state ? "the current state" : "rest");
-  if (r.replaces_request_id != 0) out << " (re-plan of request " << r.replaces_request_id << ")";
-  return out.str();
+msg::RetargetState ToMessage(lifecycle::State state) {
+  switch (state) {
+    case lifecycle::State::kReceived: return msg::RetargetState::RECEIVED;
+    case lifecycle::State::kRejected: return msg::RetargetState::REJECTED;
+    case lifecycle::State::kPlanned: return msg::RetargetState::PLANNED;
+    case lifecycle::State::kPlanFailed: return msg::RetargetState::PLAN_FAILED;
+    case lifecycle::State::kExecuting: return msg::RetargetState::EXECUTING;
+    case lifecycle::State::kCompleted: return msg::RetargetState::COMPLETED;
+    case lifecycle::State::kAborted: return msg::RetargetState::ABORTED;
+  }
+  return msg::RetargetState::ABORTED;
 }
 
 }  // namespace
@@ -38,7 +42,8 @@ std::string Describe(const Request& r) {
 
 PlannerNode::PlannerNode(dds::Participant& participant, config::Fleet fleet, NodeOptions options)
     : options_(options),
-      service_(std::move(fleet), options.planner, options.service),
+      journal_(options.state_dir + "/journal.log"),
+      service_(std::move(fleet), options.planner, options.service, &journal_),
       requests_(participant),
       telemetry_(participant, [this] {
         dds::ReaderOptions<msg::Telemetry> o;
@@ -55,19 +60,14 @@ PlannerNode::PlannerNode(dds::Participant& participant, config::Fleet fleet, Nod
         };
         return o;
       }()),
-      earlier_schedules_(participant, [this] {
-        dds::ReaderOptions<msg::TorqueSchedule> o;
-        o.on_sample = [this](const msg::TorqueSchedule& s) {
-          service_.ObserveAnsweredRequest(s.vehicle_id(), s.request_id());
-        };
-        return o;
-      }()),
-      earlier_statuses_(participant, [this] {
-        // The executor's reports outlive a planner restart (its writer keeps them): a request
-        // it has executed, completed or aborted was answered.
+      statuses_(participant, [this] {
+        // Durable: the executor's reports outlive a planner restart (its writer keeps them).
         dds::ReaderOptions<msg::RetargetStatus> o;
         o.on_sample = [this](const msg::RetargetStatus& s) {
-          if (s.source() == "executor") service_.ObserveAnsweredRequest(s.vehicle_id(), s.request_id());
+          if (!serving_) service_.ObserveAdmissionFloor(s.vehicle_id(), s.admission_seq());
+          if (s.source() == msg::StatusSource::SOURCE_EXECUTOR) {
+            service_.ObserveExecutorStatus(s.vehicle_id(), s.request_id());
+          }
         };
         return o;
       }()),
@@ -76,112 +76,113 @@ PlannerNode::PlannerNode(dds::Participant& participant, config::Fleet fleet, Nod
 
 PlannerNode::~PlannerNode() {
   stopping_ = true;
-  work_.Close();
+  WakeWorkers();
   for (std::thread& t : workers_) {
     if (t.joinable()) t.join();
   }
 }
 
-void PlannerNode::PublishStatus(const Request& request, int state, const std::string& reason,
-                                double planned_time) {
-  msg::RetargetStatus s;
-  s.vehicle_id(request.vehicle_id);
-  s.request_id(request.request_id);
-  s.stamp_s(dds::WallClockSeconds());
-  s.source("planner");
-  s.state(static_cast<msg::RetargetState>(state));
-  s.reason(reason);
-  s.planned_time(planned_time);
-  status_.Write(s);
+void PlannerNode::Publish(const std::vector<Publication>& publications) {
+  std::lock_guard<std::mutex> lock(publish_mutex_);
+  for (const Publication& pub : publications) {
+    const Request& request = pub.request;
+    if (pub.schedule && pub.schedule->summary) {
+      const Answer& answer = *pub.schedule;
+      const planner::PlanSummary& p = *answer.summary;
+      msg::TorqueSchedule m;
+      m.vehicle_id(request.vehicle_id);
+      m.request_id(request.request_id);
+      m.admission_seq(pub.admission_seq);
+      m.stamp_s(dds::WallClockSeconds());
+      m.request_stamp_s(request.stamp_s);
+      m.optimal(p.IsOptimal());
+      m.status(std::string(planner::PlanStatusName(p.status)));
+      m.reason(answer.reason);
+      m.model(std::string(core::ModelName(p.model)));
+      m.target_angle_rad(p.target_angle_rad);
+      m.target_distance(p.target_distance);
+      m.initial_state(dds::ToArray(answer.initial_state));
+      m.plan_start_sim_time(answer.plan_start_sim_time);
+      m.final_time(p.final_time);
+      dds::SetSegments(m, p.segments);
+      m.u1_switch_times(p.u1_switch_times);
+      m.u2_switch_times(p.u2_switch_times);
+      m.predicted_final_state(dds::ToArray(p.predicted_final_state));
+      m.boundary_residual(p.boundary_residual);
+      m.hamiltonian_max_abs(p.hamiltonian_max_abs);
+      m.solve_time_ms(p.solve_time_ms);
+      schedules_.Write(m);
+    }
+    if (!pub.with_status) continue;
+    msg::RetargetStatus s;
+    s.vehicle_id(request.vehicle_id);
+    s.request_id(request.request_id);
+    s.admission_seq(pub.admission_seq);
+    s.superseded_by(pub.superseded_by);
+    s.stamp_s(dds::WallClockSeconds());
+    s.source(msg::StatusSource::SOURCE_PLANNER);
+    s.state(ToMessage(pub.state));
+    s.reason(pub.reason);
+    s.planned_time(pub.planned_time);
+    status_.Write(s);
+  }
 }
 
-void PlannerNode::Publish(const Request& request, const Answer& answer) {
-  if (answer.summary && answer.kind != Answer::Kind::kRejected) {
-    const planner::PlanSummary& p = *answer.summary;
-    msg::TorqueSchedule m;
-    m.vehicle_id(request.vehicle_id);
-    m.request_id(request.request_id);
-    m.stamp_s(dds::WallClockSeconds());
-    m.request_stamp_s(request.stamp_s);
-    m.optimal(p.IsOptimal());
-    m.status(std::string(planner::PlanStatusName(p.status)));
-    m.reason(answer.reason);
-    m.model(std::string(core::ModelName(p.model)));
-    m.target_angle_rad(p.target_angle_rad);
-    m.target_distance(p.target_distance);
-    m.initial_state(dds::ToArray(answer.initial_state));
-    m.plan_start_sim_time(answer.plan_start_sim_time);
-    m.final_time(p.final_time);
-    dds::SetSegments(m, p.segments);
-    m.u1_switch_times(p.u1_switch_times);
-    m.u2_switch_times(p.u2_switch_times);
-    m.predicted_final_state(dds::ToArray(p.predicted_final_state));
-    m.boundary_residual(p.boundary_residual);
-    m.hamiltonian_max_abs(p.hamiltonian_max_abs);
-    m.solve_time_ms(p.solve_time_ms);
-    schedules_.Write(m);
-  }
-  switch (answer.kind) {
-    case Answer::Kind::kRejected:
-      PublishStatus(request, static_cast<int>(msg::RetargetState::REJECTED), answer.reason, 0.0);
-      break;
-    case Answer::Kind::kPlanned:
-      PublishStatus(request, static_cast<int>(msg::RetargetState::PLANNED), answer.reason,
-                    answer.summary->final_time);
-      break;
-    case Answer::Kind::kPlanFailed:
-      PublishStatus(request, static_cast<int>(msg::RetargetState::PLAN_FAILED), answer.reason, 0.0);
-      break;
-  }
+void PlannerNode::WakeWorkers() {
+  std::lock_guard<std::mutex> lock(wake_mutex_);
+  wake_.notify_all();
 }
 
 void PlannerNode::Worker() {
-  for (;;) {
-    std::optional<Request> request = work_.PopFor(std::chrono::milliseconds(200));
-    if (!request) {
-      if (stopping_) return;
+  while (!stopping_) {
+    std::optional<Job> job = service_.TakeJob();
+    if (!job) {
+      std::unique_lock<std::mutex> lock(wake_mutex_);
+      wake_.wait_for(lock, std::chrono::milliseconds(20));
       continue;
     }
-    const Answer answer = service_.Plan(*request);
-    service_.Record(*request, answer);
-    Publish(*request, answer);
+    const Answer answer = service_.Solve(*job);
+    Publish(service_.Finish(*job, answer));
+    WakeWorkers();  // the vehicle may have newer work queued
   }
 }
 
 void PlannerNode::Run(const std::function<bool()>& keep_running) {
-  // Let durable schedules of an earlier planner arrive, so their requests are not re-planned.
-  const auto settle_until = std::chrono::steady_clock::now() + std::chrono::duration<double>(options_.startup_settle_s);
+  // Let durable reports of the executor arrive first: they acknowledge hand-overs and
+  // raise the admission floor of each vehicle.
+  const auto settle_until =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(options_.startup_settle_s);
   while (keep_running() && std::chrono::steady_clock::now() < settle_until) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  Publish(service_.Recover());
+  serving_ = true;
   for (int i = 0; i < options_.worker_threads; ++i) {
     workers_.emplace_back([this] { Worker(); });
   }
-  std::printf("planner: ready (%d worker threads)\n", options_.worker_threads);
+  std::printf("planner: ready (%d worker threads, journal %s)\n", options_.worker_threads, journal_.path().c_str());
   std::fflush(stdout);
+  auto next_tick = std::chrono::steady_clock::now();
   while (keep_running()) {
-    std::optional<msg::RetargetRequest> message = requests_.WaitFor(std::chrono::milliseconds(50));
-    if (!message) continue;
-    const Request request = FromMessage(*message);
-    const Admission admission = service_.Admit(request, dds::WallClockSeconds());
-    switch (admission.kind) {
-      case Admission::Kind::kNew:
-        PublishStatus(request, static_cast<int>(msg::RetargetState::RECEIVED), "planning " + Describe(request), 0.0);
-        work_.Push(request);
-        break;
-      case Admission::Kind::kRepeat:
-        Publish(request, admission.answer);
-        break;
-      case Admission::Kind::kRejected:
-        PublishStatus(request, static_cast<int>(msg::RetargetState::REJECTED), admission.answer.reason, 0.0);
-        break;
-      case Admission::Kind::kInProgress:
-      case Admission::Kind::kIgnored:
-        break;
+    std::vector<Request> batch;
+    if (std::optional<msg::RetargetRequest> first = requests_.WaitFor(std::chrono::milliseconds(50))) {
+      batch.push_back(FromMessage(*first));
+      for (const msg::RetargetRequest& m : requests_.TakeAll()) batch.push_back(FromMessage(m));
+    }
+    if (!batch.empty()) {
+      Publish(service_.Admit(batch));  // journaled (one sync for the batch) before any acknowledgement
+      WakeWorkers();
+    }
+    if (std::chrono::steady_clock::now() >= next_tick) {
+      next_tick = std::chrono::steady_clock::now() + std::chrono::milliseconds(100);
+      // This process's monotonic clock: only ever compared with itself.
+      const double now = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+      Publish(service_.Tick(now));
+      WakeWorkers();
     }
   }
   stopping_ = true;
-  work_.Close();
+  WakeWorkers();
   for (std::thread& t : workers_) t.join();
   workers_.clear();
 }

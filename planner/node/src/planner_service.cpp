@@ -1,11 +1,19 @@
 #include "retarget/planner_node/planner_service.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <stdexcept>
 
 namespace retarget::planner_node {
 namespace {
+
+using lifecycle::State;
+
+// Finals re-published per vehicle after a restart: enough to refill the status writer's
+// durable history (config/dds_profiles.xml) for clients that wait on a request.
+constexpr std::size_t kRepublishPerVehicle = 8;
 
 std::string Fmt(double v) {
   std::ostringstream out;
@@ -14,11 +22,15 @@ std::string Fmt(double v) {
   return out.str();
 }
 
-Answer Rejection(std::string reason) {
-  Answer a;
-  a.kind = Answer::Kind::kRejected;
-  a.reason = std::move(reason);
-  return a;
+std::string Id(std::uint64_t id) { return std::to_string(id); }
+
+Publication Status(const Request& request, std::uint64_t seq, State state, std::string reason) {
+  Publication p;
+  p.request = request;
+  p.admission_seq = seq;
+  p.state = state;
+  p.reason = std::move(reason);
+  return p;
 }
 
 }  // namespace
@@ -30,15 +42,199 @@ bool ServiceOptions::IsValid(std::string* error) const {
   };
   if (!(std::isfinite(planning_lead_time) && planning_lead_time > 0)) return fail("planning_lead_time must be > 0");
   if (!(std::isfinite(rest_rate_tolerance) && rest_rate_tolerance > 0)) return fail("rest_rate_tolerance must be > 0");
-  if (!std::isfinite(max_request_age_s)) return fail("max_request_age_s must be finite");
+  if (records_per_vehicle < 1) return fail("retention.max_records must be >= 1");
+  if (!(std::isfinite(retransmit_interval_s) && retransmit_interval_s > 0)) {
+    return fail("retransmit_interval_s must be > 0");
+  }
   return true;
 }
 
 PlannerService::PlannerService(config::Fleet fleet, planner::PlannerOptions planner_options,
-                               ServiceOptions options)
-    : fleet_(std::move(fleet)), options_(options), planner_(planner_options) {
+                               ServiceOptions options, journal::Journal* journal)
+    : fleet_(std::move(fleet)), options_(options), planner_(planner_options), journal_(journal) {
   std::string error;
   if (!options_.IsValid(&error)) throw std::invalid_argument("planner service options: " + error);
+}
+
+// ---- journal -----------------------------------------------------------------------------
+// Records (one line each, journal::Fields):
+//   S vehicle latest_seq latest_request_id          admission order floor (compaction)
+//   A vehicle id seq angle distance from_current replaces   admitted (acknowledged)
+//   P vehicle id planned_time                       handed over: schedule published
+//   K vehicle id                                    the executor acknowledged the hand-over
+//   F vehicle id state superseded_by planned_time reason    final state published
+
+void PlannerService::JournalRecord(const Record& r) {
+  if (!journal_) return;
+  const Request& q = r.request;
+  journal_->Append(journal::Fields("A")
+                       .Add(q.vehicle_id)
+                       .Add(q.request_id)
+                       .Add(r.seq)
+                       .Add(q.target_angle_rad)
+                       .Add(q.target_distance)
+                       .Add(q.from_current_state)
+                       .Add(q.replaces_request_id)
+                       .str());
+  ++journal_appends_;
+  dirty_ = true;
+}
+
+Publication PlannerService::Final(Record& r, State state, std::string reason, std::uint64_t superseded_by) {
+  r.phase = Phase::kFinal;
+  r.final_state = state;
+  r.reason = std::move(reason);
+  r.superseded_by = superseded_by;
+  r.answer.reset();
+  if (journal_) {
+    journal_->Append(journal::Fields("F")
+                         .Add(r.request.vehicle_id)
+                         .Add(r.request.request_id)
+                         .Add(static_cast<std::uint64_t>(state))
+                         .Add(superseded_by)
+                         .Add(r.planned_time)
+                         .Add(r.reason)
+                         .str());
+    ++journal_appends_;
+    dirty_ = true;
+  }
+  return Republish(r);
+}
+
+Publication PlannerService::Republish(const Record& r) const {
+  Publication p = Status(r.request, r.seq, r.final_state, r.reason);
+  p.superseded_by = r.superseded_by;
+  p.planned_time = r.planned_time;
+  return p;
+}
+
+void PlannerService::SyncJournal() {
+  if (!journal_ || !dirty_) return;
+  journal_->Sync();
+  dirty_ = false;
+  CompactIfNeeded();
+}
+
+void PlannerService::CompactIfNeeded() {
+  if (journal_appends_ < 4 * records_.size() + 1024) return;
+  std::vector<std::string> snapshot;
+  for (const auto& [vehicle, q] : queues_) {
+    snapshot.push_back(journal::Fields("S").Add(vehicle).Add(q.latest_seq).Add(q.latest_request_id).str());
+    for (const std::uint64_t id : q.order) {
+      const Record& r = records_.at({vehicle, id});
+      const Request& x = r.request;
+      snapshot.push_back(journal::Fields("A")
+                             .Add(x.vehicle_id)
+                             .Add(x.request_id)
+                             .Add(r.seq)
+                             .Add(x.target_angle_rad)
+                             .Add(x.target_distance)
+                             .Add(x.from_current_state)
+                             .Add(x.replaces_request_id)
+                             .str());
+      if (r.phase == Phase::kHandedOver) {
+        snapshot.push_back(journal::Fields("P").Add(vehicle).Add(id).Add(r.planned_time).str());
+        if (r.acknowledged) snapshot.push_back(journal::Fields("K").Add(vehicle).Add(id).str());
+      } else if (r.phase == Phase::kFinal) {
+        snapshot.push_back(journal::Fields("F")
+                               .Add(vehicle)
+                               .Add(id)
+                               .Add(static_cast<std::uint64_t>(r.final_state))
+                               .Add(r.superseded_by)
+                               .Add(r.planned_time)
+                               .Add(r.reason)
+                               .str());
+      }
+    }
+  }
+  journal_->Rewrite(snapshot);
+  journal_appends_ = snapshot.size();
+}
+
+std::vector<Publication> PlannerService::Recover() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<Publication> out;
+  if (!journal_) return out;
+  std::size_t damaged = 0;
+  const std::vector<std::string> lines = journal_->Load();
+  journal_appends_ = lines.size();
+  for (const std::string& line : lines) {
+    try {
+      const journal::Record j(line);
+      const std::string vehicle = j.Text(1);
+      VehicleQueue& q = queues_[vehicle];
+      if (j.tag() == "S") {
+        q.latest_seq = std::max(q.latest_seq, j.Unsigned(2));
+        q.latest_request_id = j.Unsigned(3);
+        continue;
+      }
+      const Key key{vehicle, j.Unsigned(2)};
+      if (j.tag() == "A") {
+        Record r;
+        r.request.vehicle_id = vehicle;
+        r.request.request_id = key.second;
+        r.seq = j.Unsigned(3);
+        r.request.target_angle_rad = j.Number(4);
+        r.request.target_distance = j.Number(5);
+        r.request.from_current_state = j.Flag(6);
+        r.request.replaces_request_id = j.Unsigned(7);
+        if (records_.count(key) == 0) Remember(q, key.second);
+        records_[key] = r;
+        if (r.request.replaces_request_id == 0 && r.seq >= q.latest_seq) {
+          q.latest_seq = r.seq;
+          q.latest_request_id = key.second;
+        }
+        continue;
+      }
+      auto it = records_.find(key);
+      if (it == records_.end()) continue;  // its admission was compacted away
+      Record& r = it->second;
+      if (j.tag() == "P") {
+        r.phase = Phase::kHandedOver;
+        r.planned_time = j.Number(3);
+        r.resend_needed = r.request.replaces_request_id == 0;
+        r.acknowledged = r.request.replaces_request_id != 0;
+      } else if (j.tag() == "K") {
+        r.acknowledged = true;
+        r.resend_needed = false;
+      } else if (j.tag() == "F") {
+        r.phase = Phase::kFinal;
+        r.final_state = static_cast<State>(j.Unsigned(3));
+        r.superseded_by = j.Unsigned(4);
+        r.planned_time = j.Number(5);
+        r.reason = j.Text(6);
+      }
+    } catch (const std::exception&) {
+      ++damaged;
+    }
+  }
+  if (damaged > 0) std::fprintf(stderr, "planner: %zu damaged journal records skipped\n", damaged);
+  // Every final state again (the last few per vehicle), then the queue.
+  for (auto& [vehicle, q] : queues_) {
+    std::vector<const Record*> finals;
+    for (const std::uint64_t id : q.order) {
+      const Record& r = records_.at({vehicle, id});
+      if (r.phase == Phase::kFinal) finals.push_back(&r);
+    }
+    const std::size_t from = finals.size() > kRepublishPerVehicle ? finals.size() - kRepublishPerVehicle : 0;
+    for (std::size_t i = from; i < finals.size(); ++i) out.push_back(Republish(*finals[i]));
+  }
+  for (auto& [vehicle, q] : queues_) {
+    for (const std::uint64_t id : q.order) {
+      Record& r = records_.at({vehicle, id});
+      // Queued when the planner stopped: the newest is queued again, Queue() closes older ones.
+      if (r.phase == Phase::kQueued) Queue(q, r, out);
+    }
+  }
+  SyncJournal();
+  return out;
+}
+
+void PlannerService::ObserveAdmissionFloor(const std::string& vehicle_id, std::uint64_t seq) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (fleet_.Find(vehicle_id) == nullptr) return;
+  VehicleQueue& q = queues_[vehicle_id];
+  q.latest_seq = std::max(q.latest_seq, seq);
 }
 
 void PlannerService::ObserveTelemetry(const std::string& vehicle_id, double sim_time, const core::State& state) {
@@ -54,9 +250,18 @@ void PlannerService::ObserveCommand(const std::string& vehicle_id, bool hold,
   observations_[vehicle_id].segments = hold ? std::vector<core::TorqueSegment>{} : std::move(segments);
 }
 
-void PlannerService::ObserveAnsweredRequest(const std::string& vehicle_id, std::uint64_t request_id) {
+void PlannerService::ObserveExecutorStatus(const std::string& vehicle_id, std::uint64_t request_id) {
   std::lock_guard<std::mutex> lock(mutex_);
-  answered_elsewhere_[{vehicle_id, request_id}] = true;
+  auto it = records_.find({vehicle_id, request_id});
+  if (it == records_.end() || it->second.phase != Phase::kHandedOver || it->second.acknowledged) return;
+  it->second.acknowledged = true;
+  it->second.resend_needed = false;
+  it->second.answer.reset();
+  if (journal_) {
+    journal_->Append(journal::Fields("K").Add(vehicle_id).Add(request_id).str());
+    ++journal_appends_;
+    dirty_ = true;  // synced with the next batch: losing it costs one re-sent schedule
+  }
 }
 
 bool PlannerService::SameContent(const Request& a, const Request& b) {
@@ -65,62 +270,161 @@ bool PlannerService::SameContent(const Request& a, const Request& b) {
          a.from_current_state == b.from_current_state && a.replaces_request_id == b.replaces_request_id;
 }
 
-Admission PlannerService::Admit(const Request& request, double wall_time) {
-  Admission admission;
+void PlannerService::Remember(VehicleQueue& q, std::uint64_t request_id) { q.order.push_back(request_id); }
+
+void PlannerService::Queue(VehicleQueue& q, Record& r, std::vector<Publication>& out) {
+  if (q.pending) {
+    Record& older = records_.at({r.request.vehicle_id, *q.pending});
+    if (older.phase == Phase::kQueued) {
+      out.push_back(Final(older, State::kAborted,
+                          "superseded by request " + Id(r.request.request_id) + " before it was planned",
+                          r.request.request_id));
+    }
+  }
+  q.pending = r.request.request_id;
+  q.pending_order = ++admission_counter_;
+}
+
+std::optional<Publication> PlannerService::AdmitOne(const Request& request) {
   const config::VehicleConfig* vehicle = fleet_.Find(request.vehicle_id);
   if (vehicle == nullptr) {
     std::string known;
     for (const auto& v : fleet_.vehicles) known += (known.empty() ? "" : ", ") + v.id;
-    admission.answer = Rejection("unknown vehicle '" + request.vehicle_id + "' (this planner knows: " + known + ")");
-    return admission;
+    return Status(request, 0, State::kRejected,
+                  "unknown vehicle '" + request.vehicle_id + "' (this planner knows: " + known + ")");
   }
-  if (options_.max_request_age_s > 0 && request.stamp_s > 0 &&
-      wall_time - request.stamp_s > options_.max_request_age_s) {
-    admission.kind = Admission::Kind::kIgnored;
-    return admission;
-  }
-  std::lock_guard<std::mutex> lock(mutex_);
-  const auto key = std::make_pair(request.vehicle_id, request.request_id);
-  if (answered_elsewhere_.count(key) && !requests_.count(key)) {
-    admission.kind = Admission::Kind::kIgnored;
-    return admission;
-  }
-  const auto found = requests_.find(key);
-  if (found != requests_.end()) {
-    const Entry& entry = found->second;
-    if (!SameContent(entry.request, request)) {
-      admission.answer = Rejection("request id " + std::to_string(request.request_id) + " of " +
-                                   request.vehicle_id + " was already used for Psi = " +
-                                   Fmt(entry.request.target_angle_rad) + " rad, R = " +
-                                   Fmt(entry.request.target_distance) + "; use a new request id");
-      return admission;
+  const Key key{request.vehicle_id, request.request_id};
+  const auto found = records_.find(key);
+  if (found != records_.end()) {
+    const Record& r = found->second;
+    if (!SameContent(r.request, request)) {
+      return Status(request, 0, State::kRejected,
+                    "request id " + Id(request.request_id) + " of " + request.vehicle_id +
+                        " was already used for Psi = " + Fmt(r.request.target_angle_rad) + " rad, R = " +
+                        Fmt(r.request.target_distance) + "; use a new request id");
     }
-    if (entry.answer) {
-      admission.kind = Admission::Kind::kRepeat;
-      admission.answer = *entry.answer;
-    } else {
-      admission.kind = Admission::Kind::kInProgress;
+    if (r.phase == Phase::kFinal) return Republish(r);
+    if (r.phase == Phase::kHandedOver && r.answer) {
+      Publication p = Status(r.request, r.seq, State::kPlanned, r.answer->reason);
+      p.planned_time = r.planned_time;
+      p.schedule = r.answer;
+      return p;
     }
-    return admission;
+    return std::nullopt;  // queued, being solved, or handed over: its owner answers
   }
-  if (request.request_id == 0) {
-    admission.answer = Rejection("request id 0 is reserved; use an id >= 1");
-    return admission;
+  if (request.request_id == 0) return Status(request, 0, State::kRejected, "request id 0 is reserved; use an id >= 1");
+  const bool replan = request.replaces_request_id != 0;
+  if (!replan && lifecycle::IsReplanId(request.request_id)) {
+    return Status(request, 0, State::kRejected,
+                  "request ids with the top bit set are reserved for the executor's re-plans");
   }
   try {
     core::Target{request.target_angle_rad, request.target_distance}.Validate();
   } catch (const std::invalid_argument& e) {
-    admission.answer = Rejection(e.what());
-    return admission;
+    return Status(request, 0, State::kRejected, e.what());
   }
-  requests_[key] = Entry{request, std::nullopt};
-  admission.kind = Admission::Kind::kNew;
-  return admission;
+  VehicleQueue& q = queues_[request.vehicle_id];
+  Record r;
+  r.request = request;
+  if (replan) {
+    const auto op = records_.find({request.vehicle_id, request.replaces_request_id});
+    if (op == records_.end()) {
+      return Status(request, 0, State::kRejected,
+                    "re-plan of request " + Id(request.replaces_request_id) + ", which this planner does not know");
+    }
+    r.seq = op->second.seq;
+    const bool newest = op->second.seq == q.latest_seq && request.replaces_request_id == q.latest_request_id;
+    const bool handed_over = op->second.phase == Phase::kHandedOver;
+    if (!newest || !handed_over) {
+      Remember(q, request.request_id);
+      Record& stored = records_[key] = r;
+      JournalRecord(stored);
+      if (!newest) {
+        return Final(stored, State::kAborted,
+                     "re-plan of request " + Id(request.replaces_request_id) + ", superseded by request " +
+                         Id(q.latest_request_id),
+                     q.latest_request_id);
+      }
+      return Final(stored, State::kRejected,
+                   "re-plan of request " + Id(request.replaces_request_id) + ", which has no schedule");
+    }
+  } else {
+    r.seq = ++q.latest_seq;
+    q.latest_request_id = request.request_id;
+  }
+  Remember(q, request.request_id);
+  Record& stored = records_[key] = r;
+  JournalRecord(stored);
+  std::vector<Publication> closed;
+  Queue(q, stored, closed);
+  std::ostringstream what;
+  what.precision(6);
+  what << "planning Psi = " << request.target_angle_rad * 180.0 / M_PI << " deg, R = " << request.target_distance
+       << ", from " << (request.from_current_state ? "the current state" : "rest");
+  if (replan) what << " (re-plan of request " << request.replaces_request_id << ")";
+  what << "; admission " << stored.seq << " of " << request.vehicle_id;
+  // The closure of a superseded queued request goes out with this acknowledgement.
+  pending_closures_.insert(pending_closures_.end(), closed.begin(), closed.end());
+  return Status(request, stored.seq, State::kReceived, what.str());
 }
 
-Answer PlannerService::Plan(const Request& request) {
+std::vector<Publication> PlannerService::Admit(const std::vector<Request>& requests) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<Publication> out;
+  for (const Request& request : requests) {
+    std::optional<Publication> p = AdmitOne(request);
+    for (Publication& c : pending_closures_) out.push_back(std::move(c));
+    pending_closures_.clear();
+    if (p) out.push_back(std::move(*p));
+    auto q = queues_.find(request.vehicle_id);
+    if (q != queues_.end()) Prune(q->second, request.vehicle_id);
+  }
+  SyncJournal();  // acknowledged only once durable
+  return out;
+}
+
+std::optional<Job> PlannerService::TakeJob() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  VehicleQueue* best = nullptr;
+  const std::string* best_vehicle = nullptr;
+  for (auto& [vehicle, q] : queues_) {
+    if (!q.pending || q.solving) continue;
+    if (best == nullptr || q.pending_order < best->pending_order) {
+      best = &q;
+      best_vehicle = &vehicle;
+    }
+  }
+  if (best == nullptr) return std::nullopt;
+  Record& r = records_.at({*best_vehicle, *best->pending});
+  best->pending.reset();
+  best->solving = true;
+  if (r.phase == Phase::kQueued) r.phase = Phase::kSolving;
+  return Job{r.request, r.seq};
+}
+
+bool PlannerService::HasWork() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const auto& [vehicle, q] : queues_) {
+    if (q.pending || q.solving) return true;
+  }
+  return false;
+}
+
+std::size_t PlannerService::RecordCount() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return records_.size();
+}
+
+Answer PlannerService::Solve(const Job& job) {
+  const Request& request = job.request;
+  auto reject = [](std::string reason) {
+    Answer a;
+    a.kind = Answer::Kind::kRejected;
+    a.reason = std::move(reason);
+    return a;
+  };
   const config::VehicleConfig* vehicle = fleet_.Find(request.vehicle_id);
-  if (vehicle == nullptr) return Rejection("unknown vehicle '" + request.vehicle_id + "'");
+  if (vehicle == nullptr) return reject("unknown vehicle '" + request.vehicle_id + "'");
   Observation seen;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -133,8 +437,8 @@ Answer PlannerService::Plan(const Request& request) {
   problem.target = core::Target{request.target_angle_rad, request.target_distance};
   if (request.from_current_state) {
     if (!seen.sim_time) {
-      return Rejection("no telemetry from " + request.vehicle_id +
-                       " yet: cannot plan from its current state (is plant_sim running on this domain?)");
+      return reject("no telemetry from " + request.vehicle_id +
+                    " yet: cannot plan from its current state (is plant_sim running on this domain?)");
     }
     const double start = *seen.sim_time + options_.planning_lead_time;
     answer.initial_state = core::Propagate(vehicle->vehicle, seen.state, *seen.sim_time, start, seen.segments);
@@ -143,9 +447,8 @@ Answer PlannerService::Plan(const Request& request) {
     const core::State measured = seen.sim_time ? seen.state : vehicle->initial_state;
     const double rate = std::max(std::abs(measured(1)), std::abs(measured(3)));
     if (rate > options_.rest_rate_tolerance) {
-      return Rejection(request.vehicle_id + " is moving (joint rates " + Fmt(measured(1)) + ", " +
-                       Fmt(measured(3)) + " rad/time): a plan from rest does not apply; request one "
-                       "from the current state instead");
+      return reject(request.vehicle_id + " is moving (joint rates " + Fmt(measured(1)) + ", " + Fmt(measured(3)) +
+                    " rad/time): a plan from rest does not apply; request one from the current state instead");
     }
     answer.initial_state = core::State(measured(0), 0.0, measured(2), 0.0);
     answer.plan_start_sim_time = -1.0;
@@ -170,9 +473,125 @@ Answer PlannerService::Plan(const Request& request) {
   return answer;
 }
 
-void PlannerService::Record(const Request& request, const Answer& answer) {
+std::vector<Publication> PlannerService::Finish(const Job& job, const Answer& answer) {
   std::lock_guard<std::mutex> lock(mutex_);
-  requests_[{request.vehicle_id, request.request_id}] = Entry{request, answer};
+  std::vector<Publication> out;
+  const std::string& vehicle = job.request.vehicle_id;
+  VehicleQueue& q = queues_[vehicle];
+  q.solving = false;
+  const auto it = records_.find({vehicle, job.request.request_id});
+  if (it == records_.end()) return out;
+  Record& r = it->second;
+  auto shared = std::make_shared<const Answer>(answer);
+  const double planned_time = answer.summary ? answer.summary->final_time : 0.0;
+  if (r.phase == Phase::kHandedOver) {
+    // A schedule a restart lost, solved again: the executor owns the request, so only it
+    // may end it; whatever the solve gave, the hand-over is published again.
+    r.resend_needed = false;
+    if (answer.kind == Answer::Kind::kPlanned) {
+      r.answer = shared;
+      r.sent_at = now_s_;
+      Publication p = Status(r.request, r.seq, State::kPlanned, answer.reason);
+      p.planned_time = planned_time;
+      p.schedule = shared;
+      out.push_back(std::move(p));
+    } else {
+      out.push_back(Status(r.request, r.seq, State::kPlanned,
+                           "planned before a planner restart; solving it again failed: " + answer.reason));
+    }
+    SyncJournal();
+    return out;
+  }
+  if (r.phase != Phase::kSolving) return out;
+  const bool is_replan = r.request.replaces_request_id != 0;
+  const bool newer_queued = q.pending.has_value();
+  if (r.seq < q.latest_seq || newer_queued) {
+    const std::uint64_t by = newer_queued ? *q.pending : q.latest_request_id;
+    out.push_back(Final(r, State::kAborted,
+                        "superseded by request " + Id(by) + " while being planned; its schedule was not published",
+                        by));
+  } else if (answer.kind == Answer::Kind::kRejected) {
+    out.push_back(Final(r, State::kRejected, answer.reason));
+  } else if (answer.kind == Answer::Kind::kPlanFailed) {
+    Publication p = Final(r, State::kPlanFailed, answer.reason);
+    p.schedule = shared;  // for diagnosis; the executor never flies a failed plan
+    out.push_back(std::move(p));
+  } else {
+    r.phase = Phase::kHandedOver;
+    r.planned_time = planned_time;
+    r.acknowledged = is_replan;  // a lost re-plan is the executor's to ask again
+    if (!is_replan) {
+      r.answer = shared;
+      r.sent_at = now_s_;
+    }
+    if (journal_) {
+      journal_->Append(journal::Fields("P").Add(vehicle).Add(r.request.request_id).Add(planned_time).str());
+      ++journal_appends_;
+      dirty_ = true;
+    }
+    Publication p = Status(r.request, r.seq, State::kPlanned, answer.reason);
+    p.planned_time = planned_time;
+    p.schedule = shared;
+    out.push_back(std::move(p));
+  }
+  Prune(q, vehicle);
+  SyncJournal();  // the hand-over or the final state is durable before it is published
+  return out;
+}
+
+std::vector<Publication> PlannerService::Tick(double now_s) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  now_s_ = now_s;
+  std::vector<Publication> out;
+  for (auto& [vehicle, q] : queues_) {
+    for (const std::uint64_t id : q.order) {
+      Record& r = records_.at({vehicle, id});
+      if (r.phase != Phase::kHandedOver || r.acknowledged) continue;
+      if (r.sent_at >= 0 && now_s - r.sent_at < options_.retransmit_interval_s) continue;
+      if (r.answer) {
+        Publication p = Status(r.request, r.seq, State::kPlanned, r.answer->reason);
+        p.planned_time = r.planned_time;
+        p.schedule = r.answer;
+        p.with_status = false;
+        out.push_back(std::move(p));
+        r.sent_at = now_s;
+      } else if (r.resend_needed) {
+        const bool newest = r.seq == q.latest_seq && id == q.latest_request_id;
+        if (newest && !q.pending && !q.solving) {
+          q.pending = id;  // solved again, published again (Finish)
+          q.pending_order = ++admission_counter_;
+          r.sent_at = now_s;
+        } else if (!newest) {
+          // Superseded while the schedule was lost: the executor closes it on this status.
+          Publication p = Status(r.request, r.seq, State::kPlanned, "planned before a planner restart; superseded");
+          p.planned_time = r.planned_time;
+          out.push_back(std::move(p));
+          r.sent_at = now_s;
+        }
+      }
+    }
+  }
+  SyncJournal();
+  return out;
+}
+
+void PlannerService::Prune(VehicleQueue& q, const std::string& vehicle) {
+  if (q.order.size() <= static_cast<std::size_t>(options_.records_per_vehicle)) return;
+  std::deque<std::uint64_t> kept;
+  std::size_t excess = q.order.size() - static_cast<std::size_t>(options_.records_per_vehicle);
+  for (const std::uint64_t id : q.order) {
+    const Key key{vehicle, id};
+    const Record& r = records_.at(key);
+    const bool settled = r.phase == Phase::kFinal || (r.phase == Phase::kHandedOver && r.acknowledged);
+    const bool in_use = q.pending == id || id == q.latest_request_id;
+    if (excess > 0 && settled && !in_use) {
+      records_.erase(key);
+      --excess;
+    } else {
+      kept.push_back(id);
+    }
+  }
+  q.order.swap(kept);
 }
 
 }  // namespace retarget::planner_node

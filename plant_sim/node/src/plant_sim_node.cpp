@@ -202,17 +202,15 @@ void PlantSimNode::ApplyCommand(const msg::TorqueCommand& m, double sim_now) {
   if (outcome.accepted()) {
     ++commands_accepted_;
     PublishStatus(command.vehicle_id, command.request_id, command.command_id,
-                  msg::RetargetState::EXECUTING, label + " " + outcome.reason, pointing_error());
+                  msg::RetargetState::COMMAND_ACCEPTED, label + " " + outcome.reason, pointing_error());
     return;
   }
   ++commands_refused_;
-  const bool fault = outcome.refusal == sim::CommandRefusal::kVehicleFaulted;
   const std::string reason = label + " refused (" + std::string(sim::CommandRefusalName(outcome.refusal)) +
                              "): " + outcome.reason;
   std::fprintf(stderr, "plant_sim: %s: %s\n", command.vehicle_id.c_str(), reason.c_str());
-  PublishStatus(command.vehicle_id, command.request_id, command.command_id,
-                fault ? msg::RetargetState::ABORTED : msg::RetargetState::REJECTED, reason,
-                pointing_error());
+  PublishStatus(command.vehicle_id, command.request_id, command.command_id, msg::RetargetState::COMMAND_REFUSED,
+                reason, pointing_error());
 }
 
 void PlantSimNode::AdvanceAndPublish(double time) {
@@ -222,7 +220,7 @@ void PlantSimNode::AdvanceAndPublish(double time) {
     const std::uint64_t command_id = plant_.vehicle(index).active_command_id();
     std::fprintf(stderr, "plant_sim: %s: integration failed, vehicle stopped: %s\n", f.vehicle_id.c_str(),
                  f.reason.c_str());
-    PublishStatus(f.vehicle_id, 0, command_id, msg::RetargetState::ABORTED,
+    PublishStatus(f.vehicle_id, 0, command_id, msg::RetargetState::COMMAND_REFUSED,
                   "integration failed, vehicle stopped: " + f.reason, 0.0);
   }
   const double stamp = dds::WallClockSeconds();
@@ -241,7 +239,7 @@ void PlantSimNode::PublishStatus(const std::string& vehicle_id, std::uint64_t re
   s.request_id(request_id);
   s.command_id(command_id);
   s.stamp_s(dds::WallClockSeconds());
-  s.source("plant_sim");
+  s.source(msg::StatusSource::SOURCE_PLANT_SIM);
   s.state(state);
   s.reason(reason);
   s.planned_time(0.0);

@@ -6,13 +6,21 @@
 //
 // Every input carries the time it happened: simulation time inside telemetry, and the
 // caller's wall clock (seconds, any epoch) as an argument, so the class never reads a clock
-// and is tested deterministically.
+// and is tested deterministically. It never compares its clock with another process's.
+//
+// Lifecycle (docs/PROTOCOL.md): the executor owns every request the planner has handed over
+// (PLANNED) and ends each with exactly one final state, completed or aborted, journaled
+// before it is published. Per vehicle only the newest admitted request (the planner's
+// admission_seq) is flown: an older schedule is closed as superseded, never started.
 #pragma once
 
+#include "retarget/common/journal.hpp"
+#include "retarget/common/lifecycle.hpp"
 #include "retarget/core/dynamics.hpp"
 #include "retarget/core/propagate.hpp"
 
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <optional>
 #include <set>
@@ -31,6 +39,7 @@ const char* RequestStateName(RequestState state);
 struct Schedule {
   std::string vehicle_id;
   std::uint64_t request_id = 0;
+  std::uint64_t admission_seq = 0;     ///< planner's per-vehicle admission order
   bool optimal = false;
   std::string reason;                  ///< planner's explanation (shown on failure)
   core::Target target;
@@ -62,6 +71,8 @@ struct StatusUpdate {
   std::string vehicle_id;
   std::uint64_t request_id = 0;
   std::uint64_t command_id = 0;
+  std::uint64_t admission_seq = 0;
+  std::uint64_t superseded_by = 0;  ///< aborted because this newer request was admitted
   RequestState state = RequestState::kExecuting;
   std::string reason;
   double planned_time = 0.0;        ///< t_f of the first plan, time unit
@@ -76,6 +87,16 @@ struct ReplanRequest {
   std::uint64_t request_id = 0;           ///< fresh id, see Executor::IsReplanId
   std::uint64_t replaces_request_id = 0;  ///< the operator request it serves
   core::Target target;
+};
+
+/// A status the planner published (source planner).
+struct PlannerStatus {
+  std::string vehicle_id;
+  std::uint64_t request_id = 0;
+  std::uint64_t admission_seq = 0;
+  std::uint64_t superseded_by = 0;
+  lifecycle::State state = lifecycle::State::kReceived;
+  std::string reason;
 };
 
 /// What one input produced: messages to publish, in order.
@@ -116,6 +137,12 @@ struct ExecutorOptions {
   double first_telemetry_timeout_s = 5.0;
   /// RK4 step of the predicted trajectory, time unit (core::Propagate).
   double prediction_step = 1e-3;
+  /// Wall seconds a request the planner reported planned may wait for its schedule before
+  /// it is aborted (a schedule lost with a crashed planner).
+  double schedule_timeout_s = 5.0;
+  /// Finished requests remembered per vehicle (repeats, retransmissions, the journal). Must
+  /// exceed the schedule topic's durable depth (8).
+  int records_per_vehicle = 64;
 
   /// True when every field is in range; otherwise false with a message naming the field.
   bool IsValid(std::string* error) const;
@@ -124,23 +151,33 @@ struct ExecutorOptions {
 /// Executes schedules for a fleet. Not thread-safe: the node calls it from one thread.
 class Executor {
  public:
-  /// `vehicles` maps vehicle id to its dynamics (the planner's model). Throws
-  /// std::invalid_argument when the options are invalid.
-  Executor(std::map<std::string, core::Vehicle> vehicles, ExecutorOptions options);
+  /// `vehicles` maps vehicle id to its dynamics (the planner's model). `journal` may be
+  /// null (nothing survives a crash: tests only). Throws std::invalid_argument when the
+  /// options are invalid.
+  Executor(std::map<std::string, core::Vehicle> vehicles, ExecutorOptions options,
+           journal::Journal* journal = nullptr);
 
-  /// An operator request the planner accepted: a vehicle executing another request is
-  /// preempted (that request aborted, reason names the new one); the new request's
-  /// schedule, planned from the current state, then takes over.
-  Outputs OnOperatorRequest(const std::string& vehicle_id, std::uint64_t request_id, double wall_time);
+  /// Replays the journal after a restart: finished requests are remembered (and their final
+  /// states published again, a crash may have lost them between journal and wire), and a
+  /// manoeuvre that was in flight is adopted: followed from its last command, re-planned or
+  /// completed as if nothing had happened. Call once, before any other input.
+  Outputs Recover(double wall_time);
 
-  /// A schedule from the planner: executes it (operator request) or continues with it (re-plan).
+  /// Raises the vehicle's newest known admission (a RECEIVED status or a schedule seen in
+  /// the same batch), before the batch is processed: so that a batch holding an older and a
+  /// newer schedule never starts the older one.
+  void NoteAdmission(const std::string& vehicle_id, std::uint64_t admission_seq, std::uint64_t request_id);
+
+  /// A status of the planner: "received" of a newer operator request preempts the running
+  /// one (the old torques run on until the new schedule takes over); "planned" hands a
+  /// request over (closed at once if superseded, else awaited); a failure of the pending
+  /// re-plan is asked again within max_replans (a superseded re-plan preempts).
+  Outputs OnPlannerStatus(const PlannerStatus& status, double wall_time);
+
+  /// A schedule from the planner: executes it (operator request) or continues with it
+  /// (re-plan); closes it when superseded; answers a repeat of a finished one with its
+  /// final state again.
   Outputs OnSchedule(const Schedule& schedule, double wall_time);
-
-  /// The planner refused or failed a request this executor is following: a failed re-plan
-  /// is asked again from the next state, within max_replans (then the request is aborted
-  /// with the planner's reason).
-  Outputs OnPlannerFailure(const std::string& vehicle_id, std::uint64_t request_id,
-                           const std::string& reason, double wall_time);
 
   /// The plant refused a command: aborts the request it served, with the plant's reason.
   Outputs OnPlantRefusal(const std::string& vehicle_id, std::uint64_t command_id,
@@ -154,14 +191,19 @@ class Executor {
   Outputs Tick(double wall_time);
 
   /// Ids the executor gives its own re-plan requests have the top bit set.
-  static bool IsReplanId(std::uint64_t request_id) { return (request_id >> 63) != 0; }
+  static bool IsReplanId(std::uint64_t request_id) { return lifecycle::IsReplanId(request_id); }
 
   /// True while the vehicle has a request in execution.
   bool IsExecuting(const std::string& vehicle_id) const;
+  /// The operator request the vehicle is executing (0: none).
+  std::uint64_t ExecutingRequest(const std::string& vehicle_id) const;
+  /// Finished requests remembered (all vehicles), for tests and the soak benchmark.
+  std::size_t RecordCount() const;
 
  private:
   struct Execution {
     std::uint64_t request_id = 0;        // operator request served
+    std::uint64_t seq = 0;               // its admission sequence
     core::Target target;
     double planned_time = 0.0;           // t_f of the first plan
     double first_torque_time = -1.0;     // sim time the first command started
@@ -185,9 +227,23 @@ class Executor {
     double latest_wall = 0.0;
     std::optional<Execution> execution;
     std::uint64_t next_command_id = 1;
+    std::uint64_t newest_seq = 0;            // newest admission seen
+    std::uint64_t newest_request_id = 0;
+    std::map<std::uint64_t, StatusUpdate> finished;  // final state of each finished request
+    std::deque<std::uint64_t> finished_order;        // oldest first, bounded
+    std::map<std::uint64_t, std::pair<std::uint64_t, double>> awaiting_schedule;  // id -> (seq, since)
   };
 
   Outputs Start(VehicleTrack& track, const Schedule& schedule, double wall_time);
+  Outputs FollowTelemetry(const TelemetrySample& sample, double wall_time);
+  Outputs FollowPlannerStatus(const PlannerStatus& status, double wall_time);
+  // Ends a request: remembers and journals its final state, clears the execution if it
+  // was the one executing. The only way a final state is made.
+  StatusUpdate Finish(const std::string& vehicle_id, VehicleTrack& track, StatusUpdate final_status);
+  Outputs Preempt(const std::string& vehicle_id, VehicleTrack& track, std::uint64_t by_request_id);
+  void JournalExecution(const std::string& vehicle_id, const VehicleTrack& track);
+  void SyncJournal();
+  std::uint64_t NextReplanId();
   Outputs Continue(VehicleTrack& track, const Schedule& schedule, double wall_time);
   Outputs Abort(const std::string& vehicle_id, VehicleTrack& track, const std::string& reason);
   Outputs RequestReplan(const std::string& vehicle_id, VehicleTrack& track, const std::string& why,
@@ -201,8 +257,11 @@ class Executor {
 
   std::map<std::string, VehicleTrack> tracks_;
   ExecutorOptions options_;
+  journal::Journal* journal_;
+  bool dirty_ = false;
+  std::uint64_t journal_appends_ = 0;
+  std::uint64_t incarnation_ = 0;     // counts restarts (journal), part of every re-plan id
   std::uint64_t next_replan_serial_ = 1;
-  std::set<std::pair<std::string, std::uint64_t>> finished_requests_;  // (vehicle, operator request id)
 };
 
 }  // namespace retarget::executor

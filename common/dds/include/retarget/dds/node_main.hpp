@@ -20,6 +20,7 @@
 #include <string>
 
 #include "retarget/common/config.hpp"
+#include "retarget/common/journal.hpp"
 #include "retarget/dds/participant.hpp"
 #include "retarget/dds/process.hpp"
 
@@ -39,12 +40,21 @@ int NodeMain(int argc, char** argv, const std::string& name, const std::string& 
   app.add_option("--domain-id", domain_id, "DDS domain id")->check(CLI::Range(0, kMaxDomainId));
   app.add_option("--config", config_dir, "config folder (vehicles.yaml, " + settings_file + ", dds_profiles.xml)")
       ->check(CLI::ExistingDirectory);
+  std::string state_dir;
+  app.add_option("--state-dir", state_dir,
+                 "folder of the process's journal (default: the settings' state_dir, else "
+                 "$RETARGET_STATE_DIR or ~/.local/state/retarget, then domain-<id>/" + name + ")");
   app.add_option("--duration", duration_s, "exit by itself after S wall seconds (0: run until SIGINT/SIGTERM)")
       ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
   try {
     const config::Fleet fleet = config::LoadFleet(config::ConfigPath(config_dir, "vehicles.yaml"));
-    const auto options = load_options(config::Settings::Load(config::ConfigPath(config_dir, settings_file)));
+    auto options = load_options(config::Settings::Load(config::ConfigPath(config_dir, settings_file)));
+    if (!state_dir.empty()) {
+      options.state_dir = state_dir;
+    } else if (options.state_dir.empty()) {
+      options.state_dir = journal::DefaultStateDir(domain_id, name);
+    }
     ParticipantOptions participant_options;
     participant_options.domain_id = domain_id;
     participant_options.profiles_file = ProfilesFileIn(config_dir);

@@ -75,6 +75,9 @@ bool IsFinal(msg::RetargetState state);
 /// "from_rest" or "from_current"; "unknown" for a value outside the enum.
 std::string_view ToString(msg::InitialState initial_state);
 
+/// "planner", "executor", "plant_sim", "other"; "unknown" for a value outside the enum.
+std::string_view ToString(msg::StatusSource source);
+
 /// The initial state named by ToString(), or nothing for any other text.
 std::optional<msg::InitialState> InitialStateFromString(std::string_view name);
 

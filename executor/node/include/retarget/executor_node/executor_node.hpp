@@ -1,12 +1,18 @@
 // The executor process on the bus: adapts executor::Executor to DDS.
 //
-// Reads:  retarget/schedule (TorqueSchedule, only those stamped after this executor
-//         started: it compares the planner's wall-clock stamp with its own), retarget/telemetry (Telemetry, with a requested deadline),
-//         retarget/status (RetargetStatus: the planner's acceptance of a new operator
-//         request, which preempts the vehicle's running one; its failures of re-plans; the
-//         plant's refusals of commands).
-// Writes: retarget/command (TorqueCommand), retarget/status (source "executor": executing,
+// Reads:  retarget/schedule (TorqueSchedule, durable: a schedule published while this
+//         executor was down or still matching is not lost), retarget/telemetry (Telemetry,
+//         with a requested deadline), retarget/status (RetargetStatus, durable: the planner's
+//         acceptance of a new operator request, which preempts the vehicle's running one, its
+//         hand-overs and failures of re-plans; the plant's refusals of commands).
+// Writes: retarget/command (TorqueCommand), retarget/status (source executor: executing,
 //         completed, aborted), retarget/request (re-plans from the current state).
+// Keeps:  <state_dir>/journal.log (docs/PROTOCOL.md), replayed on start: finished requests
+//         and the manoeuvre in flight, which a restarted executor adopts.
+//
+// No wall-clock stamp of another process is compared with this one's clock. On start the
+// node collects the durable history for startup_settle_s before acting on it, so that the
+// newest admission of each vehicle is known before any schedule is started.
 #pragma once
 
 #include "retarget/common/config.hpp"
@@ -16,6 +22,8 @@
 #include "retarget/executor/executor.hpp"
 
 #include <functional>
+#include <string>
+#include <vector>
 
 namespace retarget::executor_node {
 
@@ -24,6 +32,10 @@ struct NodeOptions {
   executor::ExecutorOptions executor;
   /// Period of the node's loop (drain topics, check deadlines), wall seconds.
   double loop_period_s = 0.002;
+  /// Wall seconds to collect the durable history before acting on it.
+  double startup_settle_s = 0.5;
+  /// Folder of journal.log; empty: journal::DefaultStateDir.
+  std::string state_dir;
 };
 
 /// Reads NodeOptions from executor.yaml, checked against config::ExecutorScheme() (unknown
@@ -43,9 +55,10 @@ class ExecutorNode {
 
  private:
   void Publish(executor::Outputs outputs);
+  void Process(std::vector<msg::TorqueSchedule> schedules, std::vector<msg::RetargetStatus> statuses, double now);
 
   NodeOptions options_;
-  double started_wall_;  // wall clock at construction, s since the epoch
+  journal::FileJournal journal_;
   executor::Executor executor_;
   dds::Reader<msg::TorqueSchedule> schedules_;
   dds::Reader<msg::Telemetry> telemetry_;

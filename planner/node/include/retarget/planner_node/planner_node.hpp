@@ -2,13 +2,15 @@
 //
 // Reads:  retarget/request (RetargetRequest), retarget/telemetry (Telemetry, for the current
 //         state), retarget/command (TorqueCommand, the torques a vehicle will apply next),
-//         retarget/schedule (TorqueSchedule) and retarget/status (RetargetStatus from the
-//         executor), durable, to know which requests were answered before a restart.
-// Writes: retarget/schedule (TorqueSchedule), retarget/status (RetargetStatus, source "planner":
-//         received, rejected, planned, plan_failed).
+//         retarget/status (RetargetStatus: the executor's reports acknowledge hand-overs;
+//         every admission_seq seen before serving is a floor for new ones).
+// Writes: retarget/schedule (TorqueSchedule), retarget/status (RetargetStatus, source planner:
+//         received, rejected, planned, plan_failed, aborted when superseded before planning).
+// Keeps:  <state_dir>/journal.log (docs/PROTOCOL.md), replayed on start.
 //
-// Requests are admitted on the node's own thread and solved on worker threads; nothing is
-// solved inside a DDS callback.
+// Requests are admitted in batches on the node's own thread (one journal sync per batch,
+// before the batch is acknowledged) and solved on worker threads, one solve per vehicle at a
+// time; nothing is solved inside a DDS callback.
 #pragma once
 
 #include "retarget/dds/participant.hpp"
@@ -17,6 +19,9 @@
 #include "retarget/planner_node/planner_service.hpp"
 
 #include <atomic>
+#include <condition_variable>
+#include <mutex>
+#include <string>
 #include <functional>
 #include <memory>
 #include <thread>
@@ -27,7 +32,8 @@ namespace retarget::planner_node {
 /// Settings of the planner process (config/planner.yaml).
 struct NodeOptions {
   int worker_threads = 2;          ///< concurrent solves (requests for different vehicles)
-  double startup_settle_s = 1.0;   ///< wall time to collect earlier answers before serving
+  double startup_settle_s = 1.0;   ///< wall time to collect earlier reports before serving
+  std::string state_dir;           ///< folder of journal.log; empty: journal::DefaultStateDir
   ServiceOptions service;
   planner::PlannerOptions planner;
 };
@@ -49,20 +55,23 @@ class PlannerNode {
   void Run(const std::function<bool()>& keep_running);
 
  private:
-  void Publish(const Request& request, const Answer& answer);
-  void PublishStatus(const Request& request, int state, const std::string& reason, double planned_time);
+  void Publish(const std::vector<Publication>& publications);
   void Worker();
+  void WakeWorkers();
 
   NodeOptions options_;
+  journal::FileJournal journal_;
   PlannerService service_;
+  std::atomic<bool> serving_{false};
   dds::Reader<msg::RetargetRequest> requests_;
   dds::Reader<msg::Telemetry> telemetry_;
   dds::Reader<msg::TorqueCommand> commands_;
-  dds::Reader<msg::TorqueSchedule> earlier_schedules_;
-  dds::Reader<msg::RetargetStatus> earlier_statuses_;
+  dds::Reader<msg::RetargetStatus> statuses_;
   dds::Writer<msg::TorqueSchedule> schedules_;
   dds::Writer<msg::RetargetStatus> status_;
-  dds::BlockingQueue<Request> work_;
+  std::mutex publish_mutex_;
+  std::mutex wake_mutex_;
+  std::condition_variable wake_;
   std::vector<std::thread> workers_;
   std::atomic<bool> stopping_{false};
 };

@@ -1,14 +1,23 @@
-// The planner process's request handling, with no DDS in it: validation, duplicate
-// detection, the initial state of each plan (from rest, or predicted from the latest
-// telemetry under the last command), and the call to the planner library. The DDS node
-// (planner_node.hpp) feeds it and publishes what it returns; worker threads call Plan().
+// The planner process's request handling, with no DDS and no threads in it (docs/PROTOCOL.md):
+// admission (validation, duplicates, the per-vehicle admission sequence, the journal),
+// per-vehicle ordering of the work (only the newest request of a vehicle is solved; a
+// superseded one is closed with a reason), the initial state of each plan (from rest, or
+// predicted from the latest telemetry under the last command), the call to the planner
+// library, the hand-over of planned requests to the executor, and bounded memory.
+//
+// The DDS node (planner_node.hpp) feeds it and publishes the Publications it returns, in
+// order; worker threads call TakeJob / Solve / Finish. The simulation test
+// (tests/simulation/) drives it the same way, single-threaded, with a MemoryJournal.
 #pragma once
 
 #include "retarget/common/config.hpp"
+#include "retarget/common/journal.hpp"
+#include "retarget/common/lifecycle.hpp"
 #include "retarget/core/propagate.hpp"
 #include "retarget/planner/planner.hpp"
 
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -25,11 +34,11 @@ struct Request {
   double target_angle_rad = 0.0;
   double target_distance = 100.0;
   bool from_current_state = false;   ///< else from rest at the current angles
-  std::uint64_t replaces_request_id = 0;
-  double stamp_s = 0.0;              ///< sender's wall clock
+  std::uint64_t replaces_request_id = 0;  ///< != 0: the executor's re-plan of that operator request
+  double stamp_s = 0.0;              ///< sender's wall clock (latency measurement only)
 };
 
-/// The planner's answer to one request.
+/// The planner's answer to one solved request.
 struct Answer {
   enum class Kind { kRejected, kPlanned, kPlanFailed };
   Kind kind = Kind::kRejected;
@@ -41,17 +50,22 @@ struct Answer {
   std::shared_ptr<const planner::PlanSummary> summary;  ///< null when rejected
 };
 
-/// What Admit() decided about a request.
-struct Admission {
-  enum class Kind {
-    kNew,        ///< plan it (call Plan on a worker)
-    kRepeat,     ///< already answered with identical content: publish `answer` again
-    kInProgress, ///< identical request being planned: nothing to do
-    kRejected,   ///< publish the rejection in `answer`
-    kIgnored,    ///< stale (older than max_request_age_s) or answered before a restart
-  };
-  Kind kind = Kind::kRejected;
-  Answer answer;
+/// One message to publish: a status, preceded by a schedule when `schedule` is set.
+struct Publication {
+  Request request;
+  std::uint64_t admission_seq = 0;     ///< 0: not admitted (rejected at admission)
+  lifecycle::State state = lifecycle::State::kReceived;
+  std::string reason;
+  double planned_time = 0.0;
+  std::uint64_t superseded_by = 0;     ///< kAborted by a newer request: its id
+  std::shared_ptr<const Answer> schedule;  ///< publish this TorqueSchedule first
+  bool with_status = true;             ///< false: the schedule alone (a retransmission)
+};
+
+/// A solve to run: call Solve(job) off the lock, then Finish(job, answer).
+struct Job {
+  Request request;
+  std::uint64_t admission_seq = 0;
 };
 
 /// Tuning of the service.
@@ -62,55 +76,119 @@ struct ServiceOptions {
   double planning_lead_time = 0.3;
   /// A "from rest" request is refused when a joint rate exceeds this (rad/time).
   double rest_rate_tolerance = 1e-3;
-  /// Requests whose stamp is older than this many wall seconds when they arrive are
-  /// ignored (a durable backlog replayed to a restarted planner). <= 0: never ignored.
-  double max_request_age_s = 30.0;
+  /// Requests remembered per vehicle (for duplicates, repeats and the journal) beyond the
+  /// ones still in progress; older settled ones are forgotten. Must exceed the number of
+  /// writers that may still replay a durable request of the same vehicle (docs/PROTOCOL.md).
+  int records_per_vehicle = 64;
+  /// Seconds (the caller's clock, Tick) between re-publications of a schedule the executor
+  /// has not acknowledged yet.
+  double retransmit_interval_s = 1.0;
   /// Checks every field; false with the field named in *error.
   bool IsValid(std::string* error) const;
 };
 
-/// Thread-safe: Admit, Observe* and Record may be called from any thread; Plan from workers.
+/// Thread-safe (one mutex); Solve runs without it.
 class PlannerService {
  public:
-  /// Throws std::invalid_argument when the options are invalid.
-  PlannerService(config::Fleet fleet, planner::PlannerOptions planner_options, ServiceOptions options);
+  /// `journal` may be null (nothing survives a crash: tests only). Throws
+  /// std::invalid_argument when the options are invalid.
+  PlannerService(config::Fleet fleet, planner::PlannerOptions planner_options, ServiceOptions options,
+                 journal::Journal* journal);
 
+  /// Replays the journal: the admission sequences, every remembered request, the queue of
+  /// unanswered ones (the newest per vehicle is queued again, older ones are closed as
+  /// superseded). Returns what to publish at once: every remembered final state again (a
+  /// crash may have lost it between journal and wire) and the closures. Call once, first.
+  std::vector<Publication> Recover();
+
+  /// A status or schedule seen on the bus before serving (e.g. the executor's durable
+  /// reports): admission sequences continue above `seq` for that vehicle, so a planner whose
+  /// journal was lost never reuses an order the executor has seen.
+  void ObserveAdmissionFloor(const std::string& vehicle_id, std::uint64_t seq);
   /// Latest telemetry of a vehicle (simulation time, measured state).
   void ObserveTelemetry(const std::string& vehicle_id, double sim_time, const core::State& state);
   /// Latest torque command sent to a vehicle (segments in simulation time; hold = none).
   void ObserveCommand(const std::string& vehicle_id, bool hold, std::vector<core::TorqueSegment> segments);
-  /// A request known to be answered already (its schedule, or an executor's report of it,
-  /// seen on the bus, e.g. from before this planner restarted): it is not planned again.
-  void ObserveAnsweredRequest(const std::string& vehicle_id, std::uint64_t request_id);
+  /// An executor status about an operator request: the executor has its schedule (the
+  /// hand-over is acknowledged; the schedule is no longer re-sent).
+  void ObserveExecutorStatus(const std::string& vehicle_id, std::uint64_t request_id);
 
-  /// Validates and de-duplicates; never throws. `wall_time` is the receiver's wall clock.
-  Admission Admit(const Request& request, double wall_time);
+  /// Admits a batch of requests: validation, duplicates, admission sequence, journal (one
+  /// sync for the batch, before anything is acknowledged). Never throws except when the
+  /// journal cannot be written (std::runtime_error: the planner must stop, fail-stop).
+  std::vector<Publication> Admit(const std::vector<Request>& requests);
+  /// The next solve: the oldest queued request of a vehicle with no solve in progress.
+  std::optional<Job> TakeJob();
   /// Builds the planning problem (initial state from telemetry) and solves it. Never throws.
-  Answer Plan(const Request& request);
-  /// Remembers the answer, so that a repeat of the request gets it again.
-  void Record(const Request& request, const Answer& answer);
+  /// Reads the latest observations; changes nothing.
+  Answer Solve(const Job& job);
+  /// Records the answer and says what to publish: the schedule and "planned", or a final
+  /// state; "aborted, superseded" when a newer request of the vehicle was admitted meanwhile.
+  std::vector<Publication> Finish(const Job& job, const Answer& answer);
+  /// Periodic work on the caller's clock (seconds, any epoch): re-sends schedules the
+  /// executor has not acknowledged, queues again those a restart lost.
+  std::vector<Publication> Tick(double now_s);
 
+  /// Requests remembered (all vehicles), for tests and the soak benchmark.
+  std::size_t RecordCount() const;
+  /// True while a request is queued or being solved.
+  bool HasWork() const;
   const config::Fleet& fleet() const { return fleet_; }
 
  private:
+  using Key = std::pair<std::string, std::uint64_t>;
+  enum class Phase { kQueued, kSolving, kHandedOver, kFinal };
+  struct Record {
+    Request request;
+    std::uint64_t seq = 0;
+    Phase phase = Phase::kQueued;
+    lifecycle::State final_state = lifecycle::State::kAborted;
+    std::string reason;
+    double planned_time = 0.0;
+    std::uint64_t superseded_by = 0;
+    bool acknowledged = false;            // handed over and seen by the executor
+    bool resend_needed = false;           // handed over before a restart: no schedule held
+    std::shared_ptr<const Answer> answer; // held while handed over and unacknowledged
+    double sent_at = -1.0;
+  };
+  struct VehicleQueue {
+    std::uint64_t latest_seq = 0;         // admission sequence of the newest operator request
+    std::uint64_t latest_request_id = 0;
+    std::optional<std::uint64_t> pending; // queued request id (at most one per vehicle)
+    std::uint64_t pending_order = 0;      // global admission counter of the pending one
+    bool solving = false;
+    std::deque<std::uint64_t> order;      // remembered request ids, oldest first
+  };
   struct Observation {
     std::optional<double> sim_time;
     core::State state = core::State::Zero();
     std::vector<core::TorqueSegment> segments;
   };
-  struct Entry {
-    Request request;
-    std::optional<Answer> answer;  // empty while in progress
-  };
+
   static bool SameContent(const Request& a, const Request& b);
+  std::optional<Publication> AdmitOne(const Request& request);
+  Publication Final(Record& record, lifecycle::State state, std::string reason, std::uint64_t superseded_by = 0);
+  Publication Republish(const Record& record) const;
+  void Queue(VehicleQueue& queue, Record& record, std::vector<Publication>& out);
+  void Remember(VehicleQueue& queue, std::uint64_t request_id);
+  void Prune(VehicleQueue& queue, const std::string& vehicle_id);
+  void JournalRecord(const Record& record);
+  void CompactIfNeeded();
+  void SyncJournal();
 
   config::Fleet fleet_;
   ServiceOptions options_;
   planner::Planner planner_;
+  journal::Journal* journal_;
   mutable std::mutex mutex_;
   std::map<std::string, Observation> observations_;
-  std::map<std::pair<std::string, std::uint64_t>, Entry> requests_;
-  std::map<std::pair<std::string, std::uint64_t>, bool> answered_elsewhere_;
+  std::map<std::string, VehicleQueue> queues_;
+  std::map<Key, Record> records_;
+  std::uint64_t admission_counter_ = 0;
+  std::uint64_t journal_appends_ = 0;
+  double now_s_ = 0.0;
+  bool dirty_ = false;
+  std::vector<Publication> pending_closures_;  // closures made while admitting one request
 };
 
 }  // namespace retarget::planner_node
