@@ -22,8 +22,7 @@ std::string ErrorOf(const std::string& yaml) {
 TEST(ExecutorSettings, EveryDeclaredSettingIsRead) {
   const config::SettingValues values = config::ExecutorScheme().Apply(config::Settings());
   NodeOptionsFrom(values);
-  // Declared for the durable state, read once the node has it (lead's work in progress).
-  EXPECT_EQ(values.Unread(), (std::vector<std::string>{"retention.max_records", "state_dir"}));
+  EXPECT_EQ(values.Unread(), std::vector<std::string>{});
 }
 
 // The disagreements: an absent key now takes the declared value (that of the shipped
@@ -66,6 +65,8 @@ retention: {max_records: 9}
   EXPECT_EQ(e.replan_timeout_s, 6.0);
   EXPECT_EQ(e.prediction_step, 0.002);
   EXPECT_EQ(o.loop_period_s, 0.004);
+  EXPECT_EQ(o.state_dir, "/var/lib/retarget");
+  EXPECT_EQ(e.records_per_vehicle, 9);
 }
 
 TEST(ExecutorSettings, TyposAndBoundsAreErrors) {

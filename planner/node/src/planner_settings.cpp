@@ -11,6 +11,8 @@ NodeOptions NodeOptionsFrom(const config::SettingValues& v) {
   o.startup_settle_s = v.Number("startup_settle_s");
   o.service.planning_lead_time = v.Number("planning_lead_time");
   o.service.rest_rate_tolerance = v.Number("rest_rate_tolerance");
+  o.state_dir = v.String("state_dir");
+  o.service.records_per_vehicle = v.Integer("retention.max_records");
   o.planner.max_solve_time_ms = v.Number("solver.max_solve_time_ms");
   o.planner.boundary_tolerance = v.Number("solver.boundary_tolerance");
   o.planner.use_warm_start = v.Bool("solver.use_warm_start");

@@ -22,8 +22,7 @@ std::string ErrorOf(const std::string& yaml) {
 TEST(PlannerSettings, EveryDeclaredSettingIsRead) {
   const config::SettingValues values = config::PlannerScheme().Apply(config::Settings());
   NodeOptionsFrom(values);
-  // Declared for the durable state, read once the node has it (lead's work in progress).
-  EXPECT_EQ(values.Unread(), (std::vector<std::string>{"retention.max_records", "state_dir"}));
+  EXPECT_EQ(values.Unread(), std::vector<std::string>{});
 }
 
 TEST(PlannerSettings, TheShippedFileLoadsWithTheDeclaredValues) {
@@ -33,7 +32,7 @@ TEST(PlannerSettings, TheShippedFileLoadsWithTheDeclaredValues) {
   EXPECT_EQ(o.worker_threads, d.worker_threads);
   EXPECT_EQ(o.planner.check_analytic_numerically, d.planner.check_analytic_numerically);
   EXPECT_FALSE(d.planner.check_analytic_numerically);
-  EXPECT_EQ(o.service.max_request_age_s, d.service.max_request_age_s);
+  EXPECT_EQ(o.service.records_per_vehicle, d.service.records_per_vehicle);
 }
 
 TEST(PlannerSettings, EveryKeyReachesItsField) {
@@ -51,10 +50,12 @@ retention: {max_records: 5}
   EXPECT_EQ(o.startup_settle_s, 2.5);
   EXPECT_EQ(o.service.planning_lead_time, 0.7);
   EXPECT_EQ(o.service.rest_rate_tolerance, 0.01);
+  EXPECT_EQ(o.service.records_per_vehicle, 5);
   EXPECT_EQ(o.planner.max_solve_time_ms, 900.0);
   EXPECT_EQ(o.planner.boundary_tolerance, 1e-7);
   EXPECT_FALSE(o.planner.use_warm_start);
   EXPECT_TRUE(o.planner.check_analytic_numerically);
+  EXPECT_EQ(o.state_dir, "/var/lib/retarget");
 }
 
 TEST(PlannerSettings, TyposAndBoundsAreErrors) {
