@@ -8,3 +8,10 @@ foreach(scenario nominal mismatch bad_requests faults)
     PROCESSES plant_sim planner executor
     TIMEOUT 240)
 endforeach()
+
+# The request lifecycle under a storm and process faults (issue 7); starts the CLI too.
+retarget_add_integration_test(e2e.lifecycle
+  SOURCES lifecycle_test.cpp
+  LINK retarget_dds
+  PROCESSES plant_sim planner executor retarget
+  TIMEOUT 400)

@@ -51,8 +51,10 @@ struct RequestHistory {
 class System {
  public:
   /// `edit` may change the copied config folder before the processes start.
+  /// `planner_environment`: variables for the first planner process (fault injection).
   explicit System(const std::string& test_name,
-                  const std::function<void(const std::string& config_dir)>& edit = nullptr)
+                  const std::function<void(const std::string& config_dir)>& edit = nullptr,
+                  std::vector<std::pair<std::string, std::string>> planner_environment = {})
       : domain_(test::UniqueDomainId(test_name)),
         config_dir_(test::MakeTempDir("retarget-e2e-config")),
         state_dir_(test::MakeTempDir("retarget-e2e-state")) {
@@ -89,8 +91,14 @@ class System {
       latest_telemetry_[t.vehicle_id()] = t;
     };
     telemetry_ = std::make_unique<dds::Reader<msg::Telemetry>>(*participant_, to);
+    dds::ReaderOptions<msg::TorqueCommand> co;
+    co.on_sample = [this](const msg::TorqueCommand& c) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      all_commands_.push_back(c);
+    };
+    commands_seen_ = std::make_unique<dds::Reader<msg::TorqueCommand>>(*participant_, co);
     StartPlant();
-    StartPlanner();
+    StartPlanner(std::move(planner_environment));
     executor_ = Start("executor", RETARGET_PROCESS_EXECUTOR);
     EXPECT_TRUE(requests_->WaitForReaders(1, std::chrono::seconds(10)));  // the planner
     for (const char* vehicle : {"sc-a", "sc-b", "sc-c", "sc-d"}) {
@@ -106,7 +114,10 @@ class System {
 
   void StartPlant() { plant_ = Start("plant_sim", RETARGET_PROCESS_PLANT_SIM); }
   void StartExecutor() { executor_ = Start("executor", RETARGET_PROCESS_EXECUTOR); }
-  void StartPlanner() { planner_ = Start("planner", RETARGET_PROCESS_PLANNER); }
+  /// `environment`: variables for the planner only (e.g. fault injection).
+  void StartPlanner(std::vector<std::pair<std::string, std::string>> environment = {}) {
+    planner_ = Start("planner", RETARGET_PROCESS_PLANNER, std::move(environment));
+  }
 
   /// Sends a request; returns its id.
   std::uint64_t Send(const std::string& vehicle, double psi_deg, double distance = 100.0, bool from_current = false,
@@ -176,6 +187,12 @@ class System {
     return history_[{vehicle, id}];
   }
 
+  /// Every torque command seen on the bus (the executor's and the test's), in arrival order.
+  std::vector<msg::TorqueCommand> AllCommands() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return all_commands_;
+  }
+
   std::vector<msg::RetargetStatus> AllStatuses() {
     std::lock_guard<std::mutex> lock(mutex_);
     return all_statuses_;
@@ -210,13 +227,16 @@ class System {
   }
 
  private:
-  std::unique_ptr<test::ChildProcess> Start(const std::string& name, const std::string& binary) {
+  std::unique_ptr<test::ChildProcess> Start(const std::string& name, const std::string& binary,
+                                            std::vector<std::pair<std::string, std::string>> environment = {}) {
     // Each process keeps its journal in a folder of this system's own, the same folder
     // across restarts of the process (docs/PROTOCOL.md).
     std::vector<std::string> argv{binary, "--domain-id", std::to_string(domain_), "--config", config_dir_,
                                   "--duration", "150"};
     if (name != "plant_sim") argv.insert(argv.end(), {"--state-dir", state_dir_ + "/" + name});  // the plant keeps none
-    auto child = std::make_unique<test::ChildProcess>(argv);
+    test::ChildProcessOptions child_options;
+    child_options.environment = std::move(environment);
+    auto child = std::make_unique<test::ChildProcess>(argv, child_options);
     EXPECT_TRUE(child->WaitForStdout(name + ": ready", std::chrono::seconds(20))) << child->Describe();
     return child;
   }
@@ -230,6 +250,8 @@ class System {
   std::unique_ptr<dds::Reader<msg::RetargetStatus>> status_;
   std::unique_ptr<dds::Reader<msg::TorqueSchedule>> schedules_;
   std::unique_ptr<dds::Reader<msg::Telemetry>> telemetry_;
+  std::unique_ptr<dds::Reader<msg::TorqueCommand>> commands_seen_;
+  std::vector<msg::TorqueCommand> all_commands_;
   std::unique_ptr<test::ChildProcess> plant_, planner_, executor_;
   std::mutex mutex_;
   std::map<std::pair<std::string, std::uint64_t>, RequestHistory> history_;

@@ -3,9 +3,12 @@
 #include "retarget/dds/convert.hpp"
 #include "retarget/dds/process.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <random>
 #include <sstream>
 
 namespace retarget::planner_node {
@@ -72,7 +75,17 @@ PlannerNode::PlannerNode(dds::Participant& participant, config::Fleet fleet, Nod
         return o;
       }()),
       schedules_(participant),
-      status_(participant) {}
+      status_(participant) {
+  if (const char* delay = std::getenv("RETARGET_FAULT_SOLVE_DELAY_S"); delay && *delay) {
+    // "S" or "MIN:MAX" (uniform), seconds.
+    char* end = nullptr;
+    fault_solve_delay_min_s_ = fault_solve_delay_max_s_ = std::strtod(delay, &end);
+    if (end && *end == ':') fault_solve_delay_max_s_ = std::strtod(end + 1, nullptr);
+    fault_solve_delay_max_s_ = std::max(fault_solve_delay_max_s_, fault_solve_delay_min_s_);
+    std::fprintf(stderr, "planner: fault injection: every solve waits %g to %g s first\n", fault_solve_delay_min_s_,
+                 fault_solve_delay_max_s_);
+  }
+}
 
 PlannerNode::~PlannerNode() {
   stopping_ = true;
@@ -140,6 +153,20 @@ void PlannerNode::Worker() {
       std::unique_lock<std::mutex> lock(wake_mutex_);
       wake_.wait_for(lock, std::chrono::milliseconds(20));
       continue;
+    }
+    if (fault_solve_delay_max_s_ > 0) {
+      // Fault injection (tests only): slow and uneven solves, or a planner too slow to
+      // answer before it is killed.
+      double delay = fault_solve_delay_min_s_;
+      {
+        std::lock_guard<std::mutex> lock(fault_mutex_);
+        delay += std::uniform_real_distribution<double>(0.0, fault_solve_delay_max_s_ - fault_solve_delay_min_s_)(
+            fault_random_);
+      }
+      const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(delay);
+      while (!stopping_ && std::chrono::steady_clock::now() < until) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
     }
     const Answer answer = service_.Solve(*job);
     Publish(service_.Finish(*job, answer));

@@ -11,6 +11,10 @@
 // Requests are admitted in batches on the node's own thread (one journal sync per batch,
 // before the batch is acknowledged) and solved on worker threads, one solve per vehicle at a
 // time; nothing is solved inside a DDS callback.
+//
+// Fault injection for tests: RETARGET_FAULT_SOLVE_DELAY_S=S (or MIN:MAX, uniform) makes every
+// solve wait that long first: solves that end out of order, a planner killed while it
+// still holds acknowledged requests.
 #pragma once
 
 #include "retarget/dds/participant.hpp"
@@ -21,6 +25,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <mutex>
+#include <random>
 #include <string>
 #include <functional>
 #include <memory>
@@ -74,6 +79,11 @@ class PlannerNode {
   std::condition_variable wake_;
   std::vector<std::thread> workers_;
   std::atomic<bool> stopping_{false};
+  // $RETARGET_FAULT_SOLVE_DELAY_S = "S" or "MIN:MAX" (tests only).
+  double fault_solve_delay_min_s_ = 0.0;
+  double fault_solve_delay_max_s_ = 0.0;
+  std::mutex fault_mutex_;
+  std::mt19937_64 fault_random_{12345};
 };
 
 }  // namespace retarget::planner_node
