@@ -2,6 +2,11 @@
 #   offline/  plan, sweep: the planner library alone, no DDS (owned with planner/)
 #   online/   up, request, echo, record: talk to the running processes over DDS
 #   plot/     Python (Debian's /usr/bin/python3 with matplotlib) figures drawn from CSV
+# exit_codes.hpp: the one exit-code table every subcommand applies.
+add_library(retarget_cli_common INTERFACE)
+target_include_directories(retarget_cli_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(retarget_cli_common INTERFACE CLI11::CLI11)
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/offline/CMakeLists.txt)
   add_subdirectory(offline)
 endif()
@@ -10,7 +15,7 @@ if(NOT RETARGET_UNIT_ONLY AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/online/CMakeLis
 endif()
 
 add_executable(retarget retarget_main.cpp)
-target_link_libraries(retarget PRIVATE CLI11::CLI11)
+target_link_libraries(retarget PRIVATE CLI11::CLI11 retarget_cli_common)
 if(TARGET retarget_cli_offline)
   target_link_libraries(retarget PRIVATE retarget_cli_offline)
   target_compile_definitions(retarget PRIVATE RETARGET_HAVE_OFFLINE_COMMANDS=1)
@@ -20,4 +25,13 @@ if(TARGET retarget_cli_online)
   target_compile_definitions(retarget PRIVATE RETARGET_HAVE_ONLINE_COMMANDS=1)
   # `retarget up` starts these.
   add_dependencies(retarget plant_sim planner executor)
+endif()
+
+if(BUILD_TESTING AND TARGET retarget_cli_online)
+  # The exit-code table of every subcommand, the `retarget` binary run as a child process.
+  include(RetargetTesting)
+  retarget_add_integration_test(tools.exit_codes
+    SOURCES cli_exit_codes_test.cpp
+    PROCESSES retarget
+    TIMEOUT 180)
 endif()

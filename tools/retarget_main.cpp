@@ -4,8 +4,11 @@
 //   retarget up | request | echo | record | plot   drive and watch the running system
 //
 // Each subcommand lives in its own file and registers itself on the CLI11 app; this file
-// only parses and returns the subcommand's exit status.
+// only parses and returns the subcommand's exit status, from the one table of exit_codes.hpp
+// (0 success, 1 negative outcome, 2 usage error, 3 environment).
 #include <CLI/CLI.hpp>
+
+#include "exit_codes.hpp"
 
 #ifdef RETARGET_HAVE_OFFLINE_COMMANDS
 #include "offline_commands.hpp"
@@ -24,6 +27,6 @@ int main(int argc, char** argv) {
 #ifdef RETARGET_HAVE_ONLINE_COMMANDS
   AddOnlineCommands(app, exit_code);
 #endif
-  CLI11_PARSE(app, argc, argv);
-  return exit_code;
+  retarget::tools::AddExitCodeTable(app);
+  return retarget::tools::ParseAndRun(app, argc, argv, exit_code);
 }

@@ -8,7 +8,7 @@ add_library(retarget_cli_offline
 )
 target_include_directories(retarget_cli_offline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(retarget_cli_offline
-  PUBLIC CLI11::CLI11 retarget_planner nlohmann_json::nlohmann_json)
+  PUBLIC CLI11::CLI11 retarget_cli_common retarget_planner nlohmann_json::nlohmann_json)
 target_compile_definitions(retarget_cli_offline PRIVATE
   RETARGET_PAPER_FIGURES_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/../plot/paper_figures.py")
 

@@ -6,7 +6,8 @@
 //
 // plan solves one target (models A-D of minimum-time-pointing-two-link.md) and prints the
 // readable report, or with --json one JSON object on stdout; it exits 0 only when the plan is
-// optimal (every necessary condition verified), 2 when it is not, 1 for bad arguments.
+// optimal (every necessary condition verified), 1 when it is not, 2 for bad arguments
+// (exit_codes.hpp: the table every subcommand shares).
 // sweep solves a range of target angles per model with a progress bar on stderr, prints the
 // table of t_f and switching times, writes it as CSV, and with --plot redraws the paper's
 // Figs. 3-10 as PNG (tools/plot/paper_figures.py run by Debian's /usr/bin/python3).
@@ -15,6 +16,6 @@
 #include <CLI/CLI.hpp>
 
 /// Registers the `plan` and `sweep` subcommands on `app`. After parsing, `exit_code` holds
-/// the status of the subcommand that ran (0 success; 1 bad input; 2 a plan not optimal;
-/// 3 output or plotting failed).
+/// the status of the subcommand that ran (exit_codes.hpp: 0 success; 1 a plan not optimal;
+/// 2 bad input; 3 output or plotting failed).
 void AddOfflineCommands(CLI::App& app, int& exit_code);

@@ -1,4 +1,5 @@
 // `retarget plan` / `retarget sweep` driven in-process: JSON fields, exit codes, messages.
+#include "exit_codes.hpp"
 #include "offline_commands.hpp"
 #include "offline_common.hpp"
 
@@ -24,7 +25,6 @@ CliRun RunCli(std::vector<std::string> args) {
   CLI::App app{"retarget"};
   app.require_subcommand(1);
   CliRun run;
-  AddOfflineCommands(app, run.exit_code);
   std::vector<std::string> argv_storage{"retarget"};
   argv_storage.insert(argv_storage.end(), args.begin(), args.end());
   std::vector<const char*> argv;
@@ -32,11 +32,12 @@ CliRun RunCli(std::vector<std::string> args) {
   std::ostringstream out, err;
   std::streambuf* old_out = std::cout.rdbuf(out.rdbuf());
   std::streambuf* old_err = std::cerr.rdbuf(err.rdbuf());
-  try {
-    app.parse(static_cast<int>(argv.size()), argv.data());
-  } catch (const CLI::ParseError& e) {
-    run.exit_code = app.exit(e, out, err);
-  }
+  int subcommand_exit_code = -1;
+  AddOfflineCommands(app, subcommand_exit_code);
+  retarget::tools::AddExitCodeTable(app);
+  // As retarget_main.cpp: the one exit-code table, parse errors included.
+  run.exit_code = retarget::tools::ParseAndRun(app, static_cast<int>(argv.size()), argv.data(),
+                                               subcommand_exit_code, out, err);
   std::cout.rdbuf(old_out);
   std::cerr.rdbuf(old_err);
   run.out = out.str();
@@ -80,19 +81,54 @@ TEST(OfflinePlan, ReadableReport) {
   EXPECT_NE(r.out.find("lambda(0)"), std::string::npos);
 }
 
-TEST(OfflinePlan, BadInputExitsNonZeroWithReason) {
+// Exit codes (exit_codes.hpp): 0 success, 1 negative outcome, 2 usage error, 3 environment.
+TEST(OfflinePlan, BadInputIsAUsageErrorWithReason) {
   CliRun r = RunCli({"plan", "--model", "C", "--psi-deg", "45", "--distance", "0.5"});
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--distance must be > 1"), std::string::npos) << r.err;
   r = RunCli({"plan", "--model", "X", "--psi-deg", "45", "--json"});
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("unknown model 'X'"), std::string::npos) << r.err;
   EXPECT_EQ(nlohmann::json::parse(r.out)["status"], "invalid_problem");
   r = RunCli({"plan", "--model", "A", "--psi-deg", "45", "--initial-state", "0,0,0,1"});
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("model A locks the elbow"), std::string::npos) << r.err;
-  r = RunCli({"plan", "--model", "C"});  // --psi-deg is required
-  EXPECT_NE(r.exit_code, 0);
+  // Psi = 1e300 deg used to be flown as 29.1 deg.
+  r = RunCli({"plan", "--model", "C", "--psi-deg", "1e300"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("too large to wrap meaningfully"), std::string::npos) << r.err;
+}
+
+TEST(OfflinePlan, ParseErrorsAreUsageErrorsNotCli11Codes) {
+  CliRun r = RunCli({"plan", "--model", "C"});  // --psi-deg is required (CLI11: 106)
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--psi-deg is required"), std::string::npos) << r.err;
+  r = RunCli({"plan", "--model", "C", "--psi-deg", "45", "--no-such-option"});  // CLI11: 109
+  EXPECT_EQ(r.exit_code, 2);
+  r = RunCli({"plan", "--model", "C", "--psi-deg", "forty-five"});  // CLI11: 105
+  EXPECT_EQ(r.exit_code, 2);
+  r = RunCli({"frobnicate"});
+  EXPECT_EQ(r.exit_code, 2);
+  r = RunCli({});  // a subcommand is required
+  EXPECT_EQ(r.exit_code, 2);
+}
+
+TEST(OfflinePlan, NotOptimalIsANegativeOutcome) {
+  const CliRun r = RunCli({"plan", "--model", "C", "--psi-deg", "45", "--max-time-ms", "0.000001", "--json"});
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_FALSE(nlohmann::json::parse(r.out)["optimal"].get<bool>());
+}
+
+TEST(OfflineCli, HelpShowsTheExitCodeTableAndExitsZero) {
+  for (const char* command : {"plan", "sweep"}) {
+    const CliRun r = RunCli({command, "--help"});
+    EXPECT_EQ(r.exit_code, 0) << command;
+    EXPECT_NE(r.out.find("Exit status (every subcommand)"), std::string::npos) << command << ": " << r.out;
+    EXPECT_NE(r.out.find("2  usage error"), std::string::npos) << command;
+  }
+  const CliRun r = RunCli({"--help"});
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("3  environment"), std::string::npos) << r.out;
 }
 
 TEST(OfflineSweep, TableAndCsv) {
@@ -108,16 +144,29 @@ TEST(OfflineSweep, TableAndCsv) {
   std::remove(csv.c_str());
 }
 
-TEST(OfflineSweep, BadRangeIsRejected) {
+TEST(OfflineSweep, BadRangeIsAUsageError) {
   CliRun r = RunCli({"sweep", "--psi-deg", "30:10:5"});
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("FROM must be <= TO"), std::string::npos) << r.err;
   r = RunCli({"sweep", "--psi-deg", "1:10:0"});
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("STEP must be > 0"), std::string::npos) << r.err;
   r = RunCli({"sweep", "--psi-deg", "1:10", "--model", "C"});
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("FROM:TO:STEP"), std::string::npos) << r.err;
+  r = RunCli({"sweep", "--psi-deg", "-1e300:1e300:1e299", "--model", "C"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("|Psi| <= 1e6 rad"), std::string::npos) << r.err;
+  r = RunCli({"sweep", "--psi-deg", "1:2:1", "--samples", "1"});
+  EXPECT_EQ(r.exit_code, 2);
+  r = RunCli({"sweep"});  // --psi-deg is required
+  EXPECT_EQ(r.exit_code, 2);
+}
+
+TEST(OfflineSweep, OutputThatCannotBeWrittenIsAnEnvironmentError) {
+  const CliRun r = RunCli({"sweep", "--model", "B", "--psi-deg", "10:10:1", "--csv", "/nonexistent-dir/sweep.csv"});
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("cannot write /nonexistent-dir/sweep.csv"), std::string::npos) << r.err;
 }
 
 TEST(OfflineCommon, Parsers) {

@@ -90,6 +90,11 @@ std::vector<double> ParseAngleRange(const std::string& text) {
     throw std::invalid_argument("--psi-deg: STEP must be > 0, got " + parts[2]);
   }
   if (!(from <= to)) throw std::invalid_argument("--psi-deg: FROM must be <= TO");
+  const double max_deg = core::kMaxTargetAngleMagnitudeRad * 180.0 / kPi;
+  if (std::abs(from) > max_deg || std::abs(to) > max_deg) {
+    throw std::invalid_argument("--psi-deg: FROM and TO must be within +-" + std::to_string(max_deg) +
+                                " deg (|Psi| <= 1e6 rad; wrapping a larger angle is meaningless)");
+  }
   const double count = std::floor((to - from) / step + 1e-9) + 1.0;
   if (count > 100000.0) {
     throw std::invalid_argument("--psi-deg: more than 100000 angles; use a larger STEP");

@@ -2,6 +2,8 @@
 #include "offline_commands.hpp"
 #include "offline_common.hpp"
 
+#include "exit_codes.hpp"
+
 #include "retarget/planner/planner.hpp"
 
 #include <cmath>
@@ -38,7 +40,7 @@ int RunPlan(const PlanArgs& args) {
                 << std::endl;
     }
     std::cerr << "retarget plan: " << e.what() << std::endl;
-    return 1;
+    return kExitUsage;
   }
   problem.target.angle_rad = args.psi_deg * kPi / 180.0;
   planner::PlannerOptions options;
@@ -47,7 +49,7 @@ int RunPlan(const PlanArgs& args) {
   std::string error;
   if (!options.IsValid(&error)) {
     std::cerr << "retarget plan: " << error << std::endl;
-    return 1;
+    return kExitUsage;
   }
   const planner::PlanSummary summary = planner::Solve(problem, options);
   if (args.json) {
@@ -55,11 +57,12 @@ int RunPlan(const PlanArgs& args) {
   } else {
     std::cout << summary.FullReport();
   }
+  // The problem comes from the options alone: one the planner refuses is a usage error.
   if (summary.status == planner::PlanStatus::kInvalidProblem) {
     if (!args.json) std::cerr << "retarget plan: " << summary.message << std::endl;
-    return 1;
+    return kExitUsage;
   }
-  return summary.IsOptimal() ? 0 : 2;
+  return summary.IsOptimal() ? kExitSuccess : kExitNegative;
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 #include "offline_commands.hpp"
 #include "offline_common.hpp"
 
+#include "exit_codes.hpp"
+
 #include "retarget/planner/planner.hpp"
 
 #include <sys/wait.h>
@@ -133,11 +135,11 @@ int RunSweep(const SweepArgs& args) {
     distance = ParseDistance(args.distance);
   } catch (const std::exception& e) {
     std::cerr << "retarget sweep: " << e.what() << std::endl;
-    return 1;
+    return kExitUsage;
   }
   if (args.samples < 2 || args.samples > 100000) {
     std::cerr << "retarget sweep: --samples must be in [2, 100000]" << std::endl;
-    return 1;
+    return kExitUsage;
   }
   const bool tty = isatty(STDERR_FILENO);
   std::vector<Row> rows;
@@ -162,7 +164,7 @@ int RunSweep(const SweepArgs& args) {
   if (failed) std::cerr << "retarget sweep: " << failed << " of " << rows.size() << " not optimal\n";
   if (!args.csv.empty() && !WriteCsv(args.csv, rows)) {
     std::cerr << "retarget sweep: cannot write " << args.csv << std::endl;
-    return 3;
+    return kExitEnvironment;
   }
   if (!args.plot_dir.empty()) {
     std::error_code ec;
@@ -171,7 +173,7 @@ int RunSweep(const SweepArgs& args) {
     const std::string table = dir + "/sweep.csv";
     if (ec || !WriteCsv(table, rows)) {
       std::cerr << "retarget sweep: cannot write " << table << std::endl;
-      return 3;
+      return kExitEnvironment;
     }
     // The trajectories of Figs. 5, 6 (C at 45 and 180 deg), 10 (D at 180 deg) and
     // 7, 8 (C at 57.3 deg), sampled finely.
@@ -196,17 +198,17 @@ int RunSweep(const SweepArgs& args) {
       }
       if (!WriteTrajectoryCsv(dir + "/" + f.name, p, s)) {
         std::cerr << "retarget sweep: cannot write " << dir << "/" << f.name << std::endl;
-        return 3;
+        return kExitEnvironment;
       }
     }
     const int rc = RunPython({RETARGET_PAPER_FIGURES_SCRIPT, "--dir", dir});
     if (rc != 0) {
       std::cerr << "retarget sweep: the figure script failed (exit " << rc << ")" << std::endl;
-      return 3;
+      return kExitEnvironment;
     }
     std::cerr << "retarget sweep: figures written to " << dir << std::endl;
   }
-  return failed ? 2 : 0;
+  return failed ? kExitNegative : kExitSuccess;
 }
 
 }  // namespace

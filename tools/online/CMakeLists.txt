@@ -9,7 +9,7 @@ add_library(retarget_cli_online
   plot_command.cpp
 )
 target_include_directories(retarget_cli_online PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(retarget_cli_online PUBLIC CLI11::CLI11 PRIVATE retarget_dds nlohmann_json::nlohmann_json)
+target_link_libraries(retarget_cli_online PUBLIC CLI11::CLI11 retarget_cli_common PRIVATE retarget_dds retarget_config nlohmann_json::nlohmann_json)
 target_compile_definitions(retarget_cli_online PRIVATE
   RETARGET_PLANT_SIM_BIN="$<TARGET_FILE:plant_sim>"
   RETARGET_PLANNER_BIN="$<TARGET_FILE:planner>"

@@ -1,4 +1,5 @@
 // retarget echo: print messages of one topic as they arrive (like `ros2 topic echo`).
+#include "exit_codes.hpp"
 #include "online_common.hpp"
 #include "online_commands.hpp"
 
@@ -28,7 +29,7 @@ int Echo(const EchoArgs& args) {
     participant = args.bus.Connect("retarget-echo");
   } catch (const std::exception& e) {
     std::cerr << "retarget echo: cannot join DDS domain " << args.bus.domain_id << ": " << e.what() << "\n";
-    return 2;
+    return kExitEnvironment;
   }
   dds::ReaderOptions<Message> options;
   if (!args.vehicle.empty()) options.vehicle_ids = {args.vehicle};
@@ -49,7 +50,7 @@ int Echo(const EchoArgs& args) {
     std::cerr << "retarget echo: no " << args.topic << " message received on domain " << args.bus.domain_id
               << (args.vehicle.empty() ? "" : " for " + args.vehicle) << "\n";
   }
-  return args.count > 0 && printed < args.count ? 1 : 0;
+  return args.count > 0 && printed < args.count ? kExitNegative : kExitSuccess;
 }
 
 }  // namespace
@@ -61,9 +62,10 @@ void AddEchoCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("topic", args->topic, "telemetry, status or schedule")
       ->required()
       ->check(CLI::IsMember({"telemetry", "status", "schedule"}));
-  cmd->add_option("--vehicle", args->vehicle, "only this vehicle");
-  cmd->add_option("--count", args->count, "stop after N messages (exit 1 if fewer arrive)");
-  cmd->add_option("--duration", args->duration_s, "stop after S seconds");
+  cmd->add_option("--vehicle", args->vehicle, "only this vehicle")->check(VehicleIdValidator());
+  cmd->add_option("--count", args->count, "stop after N messages (exit 1 if fewer arrive)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--duration", args->duration_s, "stop after S seconds")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--json", args->json, "one JSON object per line");
   cmd->callback([args, &exit_code] {
     if (args->topic == "telemetry") exit_code = Echo<msg::Telemetry>(*args);

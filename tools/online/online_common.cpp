@@ -1,5 +1,7 @@
 #include "online_common.hpp"
 
+#include "retarget/common/config.hpp"
+#include "retarget/core/dynamics.hpp"
 #include "retarget/dds/process.hpp"
 
 #include <nlohmann/json.hpp>
@@ -37,6 +39,36 @@ void BusOptions::AddTo(CLI::App* command) {
       ->check(CLI::Range(0, dds::kMaxDomainId));
   command->add_option("--config", config_dir, "config folder holding dds_profiles.xml and vehicles.yaml")
       ->check(CLI::ExistingDirectory);
+}
+
+CLI::Validator VehicleIdValidator() {
+  return CLI::Validator(
+      [](std::string& id) {
+        const std::string problem = config::VehicleIdProblem(id);
+        return problem.empty() ? std::string() : "vehicle id " + problem;
+      },
+      "ID (1-" + std::to_string(config::kMaxVehicleIdLength) + " printable characters)", "vehicle id");
+}
+
+CLI::Validator TargetAngleDegValidator() {
+  return CLI::Validator(
+      [](std::string& text) {
+        double deg = 0.0;
+        try {
+          std::size_t used = 0;
+          deg = std::stod(text, &used);
+          if (used != text.size()) return "'" + text + "' is not a number";
+        } catch (const std::exception&) {
+          return "'" + text + "' is not a number";
+        }
+        const double max_deg = core::kMaxTargetAngleMagnitudeRad * 180.0 / 3.14159265358979323846;
+        if (!std::isfinite(deg) || std::abs(deg) > max_deg) {
+          return "|Psi| must be finite and at most " + std::to_string(max_deg) +
+                 " deg (1e6 rad: wrapping a larger angle is meaningless), got " + text;
+        }
+        return std::string();
+      },
+      "DEG", "target angle");
 }
 
 std::unique_ptr<dds::Participant> BusOptions::Connect(const std::string& name) const {

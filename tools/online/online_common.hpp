@@ -22,6 +22,14 @@ struct BusOptions {
   std::unique_ptr<dds::Participant> Connect(const std::string& name) const;
 };
 
+/// Checks a --vehicle value as the fleet loader does (config::VehicleIdProblem: 1..64
+/// printable characters, the IDL's bound): a bad one is a usage error (exit 2) naming the
+/// problem, before anything is sent (a 300-character id used to abort in fastcdr).
+CLI::Validator VehicleIdValidator();
+
+/// Checks a --psi-deg value: finite, |Psi| <= core::kMaxTargetAngleMagnitudeRad.
+CLI::Validator TargetAngleDegValidator();
+
 /// "received", "rejected", ... (dds::ToString of msg::RetargetState, as a C string).
 const char* StateName(msg::RetargetState state);
 

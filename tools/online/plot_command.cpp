@@ -1,4 +1,6 @@
 // retarget plot: draw a CSV written by `retarget record` with Debian's matplotlib.
+#include "exit_codes.hpp"
+#include "online_common.hpp"
 #include "online_commands.hpp"
 
 #include <sys/wait.h>
@@ -30,15 +32,24 @@ int RunPlot(const PlotArgs& args) {
   std::vector<char*> raw;
   for (auto& a : argv) raw.push_back(a.data());
   raw.push_back(nullptr);
+  std::fflush(nullptr);
   const pid_t pid = fork();
+  if (pid < 0) {
+    std::perror("retarget plot: fork");
+    return kExitEnvironment;
+  }
   if (pid == 0) {
     execv(python.c_str(), raw.data());
     std::perror("retarget plot: cannot run /usr/bin/python3 (install python3-matplotlib)");
     _exit(127);
   }
   int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 1;
+  if (waitpid(pid, &status, 0) < 0) return kExitEnvironment;
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return kExitSuccess;
+  std::cerr << "retarget plot: the plot script failed ("
+            << (WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status)) : std::string("killed by a signal"))
+            << ")\n";
+  return kExitEnvironment;
 }
 
 }  // namespace
@@ -48,7 +59,8 @@ void AddPlotCommand(CLI::App& app, int& exit_code) {
   CLI::App* cmd = app.add_subcommand("plot", "plot a recorded CSV: controls and states against time");
   cmd->add_option("csv", args->csv, "CSV written by `retarget record`")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", args->out, "PNG file to write")->required();
-  cmd->add_option("--vehicle", args->vehicle, "vehicle to plot (default: the first recorded)");
+  cmd->add_option("--vehicle", args->vehicle, "vehicle to plot (default: the first recorded)")
+      ->check(VehicleIdValidator());
   cmd->callback([args, &exit_code] { exit_code = RunPlot(*args); });
 }
 

@@ -6,6 +6,7 @@
 //   kind = segment:   one commanded torque segment: sim_time = start, detail = end time, u1, u2
 //   kind = schedule:  the plan: sim_time = t_f, detail = "u1 switches ...; u2 switches ..."
 //   kind = status:    a lifecycle report: detail = "state: reason"
+#include "exit_codes.hpp"
 #include "online_common.hpp"
 #include "online_commands.hpp"
 
@@ -40,14 +41,14 @@ int RunRecord(const RecordArgs& args) {
   std::ofstream out(args.out);
   if (!out) {
     std::cerr << "retarget record: cannot write " << args.out << "\n";
-    return 2;
+    return kExitEnvironment;
   }
   std::unique_ptr<dds::Participant> participant;
   try {
     participant = args.bus.Connect("retarget-record");
   } catch (const std::exception& e) {
     std::cerr << "retarget record: cannot join DDS domain " << args.bus.domain_id << ": " << e.what() << "\n";
-    return 2;
+    return kExitEnvironment;
   }
   auto filter = [&](auto& options) {
     if (!args.vehicle.empty()) options.vehicle_ids = {args.vehicle};
@@ -115,7 +116,7 @@ int RunRecord(const RecordArgs& args) {
     out.flush();
   }
   std::fprintf(stderr, "recorded %ld rows to %s\n", rows, args.out.c_str());
-  return rows > 0 ? 0 : 1;
+  return rows > 0 ? kExitSuccess : kExitNegative;
 }
 
 }  // namespace
@@ -125,8 +126,9 @@ void AddRecordCommand(CLI::App& app, int& exit_code) {
   CLI::App* cmd = app.add_subcommand("record", "record telemetry, commands, schedules and status to CSV");
   args->bus.AddTo(cmd);
   cmd->add_option("--out", args->out, "CSV file to write")->required();
-  cmd->add_option("--vehicle", args->vehicle, "only this vehicle");
-  cmd->add_option("--duration", args->duration_s, "stop after S seconds");
+  cmd->add_option("--vehicle", args->vehicle, "only this vehicle")->check(VehicleIdValidator());
+  cmd->add_option("--duration", args->duration_s, "stop after S seconds (exit 1 if nothing was recorded)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--until-final", args->until_final, "stop when the executor reports completed or aborted");
   cmd->callback([args, &exit_code] { exit_code = RunRecord(*args); });
 }

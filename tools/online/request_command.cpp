@@ -1,4 +1,5 @@
 // retarget request: send one retarget request and (with --wait) follow it to the end.
+#include "exit_codes.hpp"
 #include "online_common.hpp"
 #include "online_commands.hpp"
 
@@ -45,26 +46,30 @@ int RunRequest(const RequestArgs& args) {
     participant = args.bus.Connect("retarget-request");
   } catch (const std::exception& e) {
     std::cerr << "retarget request: cannot join DDS domain " << args.bus.domain_id << ": " << e.what() << "\n";
-    return 2;
+    return kExitEnvironment;
   }
   dds::Writer<msg::RetargetRequest> writer(*participant);
+  // Durable: a status published before this reader matched its writer (the executor's,
+  // typically, which is discovered after the planner's) is still delivered, so no final
+  // state that was published can be missed. Request ids are unique per vehicle, so the
+  // history of other requests is simply skipped.
   dds::ReaderOptions<msg::RetargetStatus> status_options;
   status_options.vehicle_ids = {args.vehicle};
-  status_options.receive_durable_history = false;
+  status_options.receive_durable_history = true;
   dds::Reader<msg::RetargetStatus> statuses(*participant, status_options);
   dds::ReaderOptions<msg::TorqueSchedule> schedule_options;
   schedule_options.vehicle_ids = {args.vehicle};
-  schedule_options.receive_durable_history = false;
+  schedule_options.receive_durable_history = true;  // the plan of this request, whenever it was published
   dds::Reader<msg::TorqueSchedule> schedules(*participant, schedule_options);
 
   if (!writer.WaitForReaders(1, std::chrono::duration<double>(args.discovery_timeout_s))) {
     std::cerr << "retarget request: no planner found on DDS domain " << args.bus.domain_id << " within "
               << args.discovery_timeout_s << " s; start the system with `retarget up --domain-id "
               << args.bus.domain_id << "` (or pass the domain it runs on)\n";
-    return 3;
+    return kExitEnvironment;
   }
-  // The readers must be matched to the planner's and executor's writers before the request
-  // goes out, or the first statuses could be missed (they are not replayed: volatile).
+  // Matched to the planner's writers before the request goes out (the durable history
+  // covers any writer matched later).
   statuses.WaitForWriters(1, std::chrono::duration<double>(args.discovery_timeout_s));
   schedules.WaitForWriters(1, std::chrono::duration<double>(args.discovery_timeout_s));
 
@@ -81,7 +86,7 @@ int RunRequest(const RequestArgs& args) {
   request.replaces_request_id(0);
   if (!writer.Write(request)) {
     std::cerr << "retarget request: DDS refused to publish the request\n";
-    return 2;
+    return kExitEnvironment;
   }
   if (!args.json) {
     std::fprintf(stderr, "request %llu sent to %s: Psi = %g deg, R = %g\n",
@@ -98,6 +103,8 @@ int RunRequest(const RequestArgs& args) {
     }
     std::optional<msg::RetargetStatus> s = statuses.WaitFor(std::chrono::milliseconds(20));
     if (!s || s->request_id() != request_id) continue;
+    // The plant's reports concern commands, not the request's lifecycle.
+    if (s->source() == msg::StatusSource::SOURCE_PLANT_SIM) continue;
     last = *s;
     if (!args.json) std::fprintf(stderr, "  %-11s %s\n", StateName(s->state()), s->reason().c_str());
     // Without --wait, the planner's acknowledgement ends the command.
@@ -161,8 +168,8 @@ int RunRequest(const RequestArgs& args) {
       std::printf("  re-plans           %u\n", last->replan_count());
     }
   }
-  if (args.wait) return state == "completed" ? 0 : 1;
-  return (state == "received") ? 0 : 1;
+  if (args.wait) return state == "completed" ? kExitSuccess : kExitNegative;
+  return (state == "received") ? kExitSuccess : kExitNegative;
 }
 
 }  // namespace
@@ -171,9 +178,11 @@ void AddRequestCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<RequestArgs>();
   CLI::App* cmd = app.add_subcommand("request", "send a retarget request to the planner");
   args->bus.AddTo(cmd);
-  cmd->add_option("--vehicle", args->vehicle, "vehicle id, e.g. sc-c")->required();
-  cmd->add_option("--psi-deg", args->psi_deg, "target angle Psi, degrees (any value; the shorter turn is taken)")
-      ->required();
+  cmd->add_option("--vehicle", args->vehicle, "vehicle id, e.g. sc-c")->required()->check(VehicleIdValidator());
+  cmd->add_option("--psi-deg", args->psi_deg,
+                  "target angle Psi, degrees (|Psi| <= 5.7e7; the shorter turn is taken)")
+      ->required()
+      ->check(TargetAngleDegValidator());
   cmd->add_option("--distance", args->distance, "target distance R in units of L1 (> 1; 'inf' for a direction)");
   cmd->add_flag("--from-current", args->from_current,
                 "plan from the vehicle's current (possibly moving) state instead of from rest");
@@ -181,6 +190,10 @@ void AddRequestCommand(CLI::App& app, int& exit_code) {
   cmd->add_flag("--wait", args->wait, "follow the request to completion and print a report; exit 0 only on completed");
   cmd->add_flag("--json", args->json, "print one JSON object on stdout");
   cmd->add_option("--timeout", args->timeout_s, "seconds to wait for the outcome")->check(CLI::PositiveNumber);
+  cmd->add_option("--discovery-timeout", args->discovery_timeout_s,
+                  "seconds to wait for a planner on the domain (exit 3 if none)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->callback([args, &exit_code] { exit_code = RunRequest(*args); });
 }
 

@@ -1,5 +1,6 @@
 // retarget up: start planner, executor and plant_sim on one domain, show their readiness,
 // forward their output with a prefix, and stop all of them (by pid) on Ctrl-C or SIGTERM.
+#include "exit_codes.hpp"
 #include "online_common.hpp"
 #include "online_commands.hpp"
 
@@ -143,7 +144,8 @@ int RunUp(const UpArgs& args) {
   std::fflush(stdout);
   bool started = true;
   for (auto& c : children) started = c->Start() && started;
-  int result = started ? 0 : 1;
+  // Anything that keeps the system from coming up or staying up is an environment failure.
+  int result = started ? kExitSuccess : kExitEnvironment;
 
   const auto begin = std::chrono::steady_clock::now();
   bool announced = false;
@@ -153,7 +155,7 @@ int RunUp(const UpArgs& args) {
       if (c->Poll()) {
         std::fprintf(stderr, "[up] %s (pid %d) %s; stopping the others\n", c->name.c_str(), c->pid,
                      c->Outcome().c_str());
-        result = 1;
+        result = kExitEnvironment;
       }
     }
     bool all_ready = true;
@@ -172,7 +174,7 @@ int RunUp(const UpArgs& args) {
         if (!c->ready) std::fprintf(stderr, " %s", c->name.c_str());
       }
       std::fprintf(stderr, "\n");
-      result = 1;
+      result = kExitEnvironment;
     }
     if (args.duration_s > 0 && elapsed > args.duration_s) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -193,8 +195,10 @@ void AddUpCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--real-time-factor", args->real_time_factor,
                   "simulation speed over wall time (default: plant_sim.yaml)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--duration", args->duration_s, "stop everything after S seconds (default: until Ctrl-C)");
-  cmd->add_option("--ready-timeout", args->ready_timeout_s, "seconds allowed for the processes to become ready");
+  cmd->add_option("--duration", args->duration_s, "stop everything after S seconds (default: until Ctrl-C)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--ready-timeout", args->ready_timeout_s, "seconds allowed for the processes to become ready")
+      ->check(CLI::PositiveNumber);
   cmd->callback([args, &exit_code] { exit_code = RunUp(*args); });
 }
 
