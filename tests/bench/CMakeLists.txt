@@ -23,3 +23,16 @@ target_compile_definitions(retarget_bench_e2e_latency PRIVATE
   RETARGET_PROCESS_PLANNER="$<TARGET_FILE:planner>"
   RETARGET_PROCESS_PLANT_SIM="$<TARGET_FILE:plant_sim>")
 add_dependencies(retarget_bench_e2e_latency planner plant_sim)
+
+# retarget_bench_soak (program, issue 7): 1,000 sequential retargets on sc-c and sc-d with
+# plant_sim, planner and executor as children (private config copy, plant sped up), RSS of each
+# process sampled every 50 requests and its growth after warm-up, every final state checked.
+#   Run:  <build>/tests/bench/retarget_bench_soak [--requests 1000] [--quick] [--real-time-factor 5]
+add_executable(retarget_bench_soak soak_bench.cpp)
+target_link_libraries(retarget_bench_soak PRIVATE retarget_test_support retarget_dds CLI11::CLI11)
+target_compile_definitions(retarget_bench_soak PRIVATE
+  RETARGET_TEST_CONFIG_DIR="${RETARGET_CONFIG_DIR}"
+  RETARGET_PROCESS_PLANNER="$<TARGET_FILE:planner>"
+  RETARGET_PROCESS_EXECUTOR="$<TARGET_FILE:executor>"
+  RETARGET_PROCESS_PLANT_SIM="$<TARGET_FILE:plant_sim>")
+add_dependencies(retarget_bench_soak planner executor plant_sim)
