@@ -597,7 +597,9 @@ Outputs Executor::FollowTelemetry(const TelemetrySample& sample, double wall_tim
     StatusUpdate done = MakeStatus(sample.vehicle_id, e, RequestState::kCompleted,
                                    "at rest and aligned: pointing error " + Fmt(e.last_pointing_error, 3) +
                                        " rad after " + std::to_string(e.replans) + " re-plans");
-    done.achieved_time = e.command_end_time - e.first_torque_time;
+    // Measured, not commanded: from the simulation time the first torque took effect to the
+    // simulation time of the sample that showed rest and alignment.
+    done.achieved_time = sample.sim_time - e.first_torque_time;
     out.statuses.push_back(Finish(sample.vehicle_id, track, done));
     SyncJournal();
     return out;

@@ -86,7 +86,11 @@ TEST(Executor, NominalScheduleCompletesWithAchievedTimeAndTinyError) {
   ASSERT_TRUE(final_status);
   EXPECT_EQ(final_status->state, RequestState::kCompleted) << final_status->reason;
   EXPECT_EQ(final_status->request_id, 7u);
-  EXPECT_NEAR(final_status->achieved_time, s.final_time, 1e-12);
+  // Measured on the telemetry: the first torque at 0.06, completion seen at the first 0.01
+  // sample at or after 0.06 + t_f (not the commanded duration t_f itself).
+  const double seen_at = std::ceil((0.06 + s.final_time) / 0.01 - 1e-9) * 0.01;
+  EXPECT_NEAR(final_status->achieved_time, seen_at - 0.06, 1e-9);
+  EXPECT_GT(final_status->achieved_time - s.final_time, 1e-4);
   EXPECT_LT(std::abs(final_status->pointing_error_rad), 1e-9);
   EXPECT_FALSE(ex.IsExecuting("sc-a"));
   // The same schedule delivered again (durable topic, planner restart) is not executed twice.

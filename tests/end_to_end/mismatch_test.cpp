@@ -22,7 +22,7 @@ TEST(EndToEnd, OpenLoopMissesUnderFivePercentInertiaError) {
     HeavierPlant(dir);
     EditConfig(dir, "executor.yaml", "max_replans: 8", "max_replans: 0");
     EditConfig(dir, "executor.yaml", "drift:\n  angle_tolerance_rad: 1.0e-3\n  rate_tolerance: 1.0e-2",
-               "drift:\n  angle_tolerance_rad: 10.0\n  rate_tolerance: 10.0");
+               "drift:\n  angle_tolerance_rad: 3.0\n  rate_tolerance: 10.0");  // in range, never reached
   });
   const std::uint64_t id = system.Send("sc-c", 90.0);
   const auto final_status = system.WaitFinal("sc-c", id);

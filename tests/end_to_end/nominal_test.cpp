@@ -14,7 +14,9 @@ TEST(EndToEnd, NominalRetargetOfEachModelCompletesOnTheMinimumTime) {
     ASSERT_TRUE(final_status) << vehicle << "\n" << ShowHistory(system.History(vehicle, id)) << system.Describe();
     EXPECT_EQ(final_status->state(), msg::RetargetState::COMPLETED) << vehicle << ": " << Show(final_status);
     EXPECT_LE(std::abs(final_status->pointing_error_rad()), 1e-6) << vehicle << ": " << Show(final_status);
-    EXPECT_NEAR(final_status->achieved_time(), final_status->planned_time(), 1e-3) << vehicle;
+    // Measured on telemetry (20 Hz): completion is seen at the first sample after t_f.
+    EXPECT_GT(final_status->achieved_time(), final_status->planned_time()) << vehicle;
+    EXPECT_LE(final_status->achieved_time(), final_status->planned_time() + 0.05 + 1e-9) << vehicle;
     const RequestHistory h = system.History(vehicle, id);
     ASSERT_TRUE(h.schedule) << vehicle;
     EXPECT_TRUE(h.schedule->optimal());

@@ -76,7 +76,9 @@ struct StatusUpdate {
   RequestState state = RequestState::kExecuting;
   std::string reason;
   double planned_time = 0.0;        ///< t_f of the first plan, time unit
-  double achieved_time = 0.0;       ///< first torque to at-rest-and-aligned, time unit
+  /// Measured: simulation time of the telemetry sample that showed rest and alignment minus
+  /// the simulation time the first torque took effect, time unit (0 unless completed).
+  double achieved_time = 0.0;
   double pointing_error_rad = 0.0;  ///< latest measured pointing error
   std::uint32_t replan_count = 0;
 };
