@@ -5,6 +5,8 @@
 #
 #   bash scripts/test.sh            everything
 #   SKIP_SANITIZERS=1 bash scripts/test.sh   without the sanitizer pass
+#   SKIP_FUZZ=1 bash scripts/test.sh         without the short fuzzing run (FUZZ_SECONDS per
+#                                            harness, default 5; scripts/fuzz.sh, clang)
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 jobs=${JOBS:-$(nproc)}
@@ -22,5 +24,9 @@ if [ "${SKIP_SANITIZERS:-0}" != 1 ]; then
     -DRETARGET_SANITIZE=ON -DRETARGET_UNIT_ONLY=ON -DRETARGET_BENCHMARKS=OFF
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir "$here/build-asan" --output-on-failure -j"$jobs" -L unit --timeout 900
+fi
+if [ "${SKIP_FUZZ:-0}" != 1 ]; then
+  echo "== fuzzing: every harness of tests/fuzz for ${FUZZ_SECONDS:-5} s (libFuzzer, ASan + UBSan) =="
+  JOBS="$jobs" bash "$here/scripts/fuzz.sh" "${FUZZ_SECONDS:-5}"
 fi
 echo "== all tests passed =="

@@ -26,6 +26,14 @@ if(BUILD_TESTING)
   add_test(NAME common.dds.bounds COMMAND retarget_dds_bounds_test)
   set_tests_properties(common.dds.bounds PROPERTIES LABELS unit TIMEOUT 60)
 
+  # A raw writer sends the malformed payloads tests/fuzz found; the reading process survives.
+  add_executable(retarget_dds_malformed_test tests/malformed_sample_test.cpp)
+  target_link_libraries(retarget_dds_malformed_test PRIVATE retarget_dds retarget_test_support GTest::gtest_main)
+  target_compile_definitions(retarget_dds_malformed_test PRIVATE RETARGET_TEST_NAME="common.dds.malformed"
+    RETARGET_FUZZ_CORPUS_DIR="${CMAKE_SOURCE_DIR}/tests/fuzz/corpus")
+  add_test(NAME common.dds.malformed COMMAND retarget_dds_malformed_test)
+  set_tests_properties(common.dds.malformed PROPERTIES LABELS unit TIMEOUT 60)
+
   # Kept apart from participant_test so that no test provoking Fast DDS errors runs first.
   add_executable(retarget_dds_profiles_test tests/profiles_test.cpp)
   target_link_libraries(retarget_dds_profiles_test PRIVATE retarget_dds retarget_test_support GTest::gtest_main)

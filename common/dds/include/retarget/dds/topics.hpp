@@ -18,6 +18,8 @@
 #include "Retarget.h"
 #include "RetargetPubSubTypes.h"
 
+#include <fastcdr/exceptions/Exception.h>
+
 namespace retarget::dds {
 
 /// DDS topic names.
@@ -47,16 +49,35 @@ inline constexpr std::string_view kStatusReader = "status_reader";
 /// The name of the XML profiles file inside a config folder (`--config DIR`).
 inline constexpr std::string_view kProfilesFileName = "dds_profiles.xml";
 
+/// A generated TopicDataType whose deserialize() never throws. The generated code catches
+/// only fastcdr's NotEnoughMemoryException; a payload whose encapsulation header is not CDR,
+/// or a boolean byte other than 0 or 1, makes fastcdr throw BadParamException (found by
+/// tests/fuzz in every topic type). Fast DDS 2.9's take happens to absorb that exception
+/// (common.dds.malformed passes without this guard too); the guard makes "a sample that does
+/// not deserialise is dropped" explicit instead of relying on it, and is what the fuzz
+/// harnesses deserialise with.
+template <class Generated>
+class GuardedPubSubType : public Generated {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    try {
+      return Generated::deserialize(payload, data);
+    } catch (const eprosima::fastcdr::exception::Exception&) {
+      return false;
+    }
+  }
+};
+
 /// Maps a generated message type to its generated TopicDataType, its default topic and its
-/// QoS profiles. Only the five topic types have traits; Writer<T> / Reader<T> of any other
-/// type does not compile. Every topic type is keyed by `vehicle_id` (one instance per vehicle).
+/// QoS profiles (PubSubType: the generated type, guarded). Only the five topic types have
+/// traits; Writer<T> / Reader<T> of any other type does not compile. Every topic type is keyed by `vehicle_id` (one instance per vehicle).
 template <class Message>
 struct TopicTraits;
 
 /// Traits of retarget/request.
 template <>
 struct TopicTraits<msg::RetargetRequest> {
-  using PubSubType = msg::RetargetRequestPubSubType;
+  using PubSubType = GuardedPubSubType<msg::RetargetRequestPubSubType>;
   static constexpr std::string_view kTopicName = topic::kRequest;
   static constexpr std::string_view kWriterProfile = profile::kRequestWriter;
   static constexpr std::string_view kReaderProfile = profile::kRequestReader;
@@ -65,7 +86,7 @@ struct TopicTraits<msg::RetargetRequest> {
 /// Traits of retarget/schedule.
 template <>
 struct TopicTraits<msg::TorqueSchedule> {
-  using PubSubType = msg::TorqueSchedulePubSubType;
+  using PubSubType = GuardedPubSubType<msg::TorqueSchedulePubSubType>;
   static constexpr std::string_view kTopicName = topic::kSchedule;
   static constexpr std::string_view kWriterProfile = profile::kScheduleWriter;
   static constexpr std::string_view kReaderProfile = profile::kScheduleReader;
@@ -74,7 +95,7 @@ struct TopicTraits<msg::TorqueSchedule> {
 /// Traits of retarget/command.
 template <>
 struct TopicTraits<msg::TorqueCommand> {
-  using PubSubType = msg::TorqueCommandPubSubType;
+  using PubSubType = GuardedPubSubType<msg::TorqueCommandPubSubType>;
   static constexpr std::string_view kTopicName = topic::kCommand;
   static constexpr std::string_view kWriterProfile = profile::kCommandWriter;
   static constexpr std::string_view kReaderProfile = profile::kCommandReader;
@@ -83,7 +104,7 @@ struct TopicTraits<msg::TorqueCommand> {
 /// Traits of retarget/telemetry.
 template <>
 struct TopicTraits<msg::Telemetry> {
-  using PubSubType = msg::TelemetryPubSubType;
+  using PubSubType = GuardedPubSubType<msg::TelemetryPubSubType>;
   static constexpr std::string_view kTopicName = topic::kTelemetry;
   static constexpr std::string_view kWriterProfile = profile::kTelemetryWriter;
   static constexpr std::string_view kReaderProfile = profile::kTelemetryReader;
@@ -92,7 +113,7 @@ struct TopicTraits<msg::Telemetry> {
 /// Traits of retarget/status.
 template <>
 struct TopicTraits<msg::RetargetStatus> {
-  using PubSubType = msg::RetargetStatusPubSubType;
+  using PubSubType = GuardedPubSubType<msg::RetargetStatusPubSubType>;
   static constexpr std::string_view kTopicName = topic::kStatus;
   static constexpr std::string_view kWriterProfile = profile::kStatusWriter;
   static constexpr std::string_view kReaderProfile = profile::kStatusReader;

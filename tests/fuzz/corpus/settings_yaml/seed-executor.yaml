@@ -1,0 +1,37 @@
+# Settings of the executor process (executor --config DIR reads DIR/executor.yaml). Every key is
+# declared in common/src/declared_settings.cpp (docs/SETTINGS.md); an unknown key is an error.
+# Times are in the vehicles' time unit unless they end in _s (wall-clock seconds).
+
+# Simulation time from the latest telemetry to the first torque of a plan from rest.
+lead_time: 0.2
+# Re-plan from the measured state when it strays this far from the prediction.
+drift:
+  angle_tolerance_rad: 1.0e-3
+  rate_tolerance: 1.0e-2
+# Re-plans allowed per request before it is aborted.
+max_replans: 8
+# Completed when, after the last torque, the pointing error and both joint rates are below
+# these; re-planned (or aborted) when they are not within settle_time.
+completion:
+  pointing_tolerance_rad: 1.0e-4
+  rate_tolerance: 1.0e-4
+  settle_time: 0.05
+# Abort when an executing vehicle's telemetry is silent this long: 2.5 periods of the plant's
+# telemetry in wall time (20 Hz at real-time factor 1 gives 0.05 s periods), so lost
+# telemetry is reported within three periods.
+telemetry_timeout_s: 0.125
+# A schedule for a vehicle whose telemetry has not been seen yet waits this long (wall s).
+first_telemetry_timeout_s: 5.0
+# Abort when a re-plan is not answered within this time.
+replan_timeout_s: 5.0
+# RK4 step of the predicted trajectory.
+prediction_step: 1.0e-3
+# Period of the executor's loop, wall s.
+loop_period_s: 0.002
+
+# Folder of the executor's durable state; "" = a per-user default ($RETARGET_STATE_DIR or
+# ~/.local/state/retarget). The option --state-dir overrides it.
+state_dir: ""
+retention:
+  # Finished requests remembered per vehicle; the oldest are dropped beyond this.
+  max_records: 64

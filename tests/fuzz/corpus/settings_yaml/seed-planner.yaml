@@ -1,0 +1,31 @@
+# Settings of the planner process (planner --config DIR reads DIR/planner.yaml). Every key is
+# declared in common/src/declared_settings.cpp (docs/SETTINGS.md); an unknown key is an error.
+# Times are in the vehicles' time unit unless they end in _s (wall-clock seconds).
+
+# Solves that may run at once (requests for different vehicles).
+worker_threads: 2
+# Wall time to collect the answers (schedules, executor reports) seen before serving requests,
+# so a restarted planner does not plan an answered request again.
+startup_settle_s: 1.0
+# A plan from the current state starts this long (simulation time) after the latest
+# telemetry: it must cover the telemetry's age, the solve and the schedule's transit.
+planning_lead_time: 0.3
+# A request "from rest" is refused while a joint rate exceeds this, rad/time.
+rest_rate_tolerance: 1.0e-3
+
+solver:
+  # Wall-time budget of one solve, ms.
+  max_solve_time_ms: 2000
+  # Largest boundary / transversality residual of an optimal plan (the paper reaches 1e-8).
+  boundary_tolerance: 1.0e-8
+  use_warm_start: true
+  # Models A and B: also solve numerically to check the closed form (costs one solve).
+  check_analytic_numerically: false
+
+# Folder of the planner's durable state; "" = a per-user default ($RETARGET_STATE_DIR or
+# ~/.local/state/retarget). The option --state-dir overrides it.
+state_dir: ""
+retention:
+  # Requests remembered per vehicle (for duplicates and restarts); the oldest answered ones
+  # are dropped beyond this.
+  max_records: 64
