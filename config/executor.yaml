@@ -28,6 +28,11 @@ replan_timeout_s: 5.0
 prediction_step: 1.0e-3
 # Period of the executor's loop, wall s.
 loop_period_s: 0.002
+# Wall time to collect the durable schedules and statuses before acting on them, so the
+# newest admission of each vehicle is known before any schedule is started.
+startup_settle_s: 0.5
+# A request the planner reported planned is aborted when its schedule does not arrive in this.
+schedule_timeout_s: 5.0
 
 # Folder of the executor's durable state; "" = a per-user default ($RETARGET_STATE_DIR or
 # ~/.local/state/retarget). The option --state-dir overrides it.

@@ -4,9 +4,11 @@
 
 # Solves that may run at once (requests for different vehicles).
 worker_threads: 2
-# Wall time to collect the answers (schedules, executor reports) seen before serving requests,
-# so a restarted planner does not plan an answered request again.
+# Wall time to collect the executor's durable reports before serving requests: they
+# acknowledge hand-overs and raise each vehicle's admission floor (docs/PROTOCOL.md).
 startup_settle_s: 1.0
+# A schedule the executor has not acknowledged yet is published again this often.
+retransmit_interval_s: 1.0
 # A plan from the current state starts this long (simulation time) after the latest
 # telemetry: it must cover the telemetry's age, the solve and the schedule's transit.
 planning_lead_time: 0.3
@@ -19,6 +21,9 @@ solver:
   # Largest boundary / transversality residual of an optimal plan (the paper reaches 1e-8).
   boundary_tolerance: 1.0e-8
   use_warm_start: true
+  # Solved plans kept for warm starts (least recently used dropped); each holds its
+  # trajectory (about 15 kB), so this bounds the planner's memory.
+  cache_capacity: 128
   # Models A and B: also solve numerically to check the closed form (costs one solve).
   check_analytic_numerically: false
 

@@ -12,8 +12,10 @@ const SettingsScheme& PlannerScheme() {
       SettingsScheme("planner.yaml", "Settings of the planner process (`planner --config DIR` reads DIR/planner.yaml).")
           .Integer("worker_threads", 2, 1, 64, "threads", "Solves that may run at once (requests for different vehicles).")
           .Number("startup_settle_s", 1.0, AtLeast(0), AtMost(60), "s",
-                  "Wall time to collect the answers (schedules, executor reports) seen before serving requests, "
-                  "so a restarted planner does not plan an answered request again.")
+                  "Wall time to collect the executor's durable reports before serving requests: they acknowledge "
+                  "hand-overs and raise each vehicle's admission floor (docs/PROTOCOL.md).")
+          .Number("retransmit_interval_s", 1.0, AtLeast(1e-3), AtMost(3600), "s",
+                  "A schedule the executor has not acknowledged yet is published again this often.")
           .Number("planning_lead_time", 0.3, Above(0), AtMost(1e3), "time unit",
                   "A plan from the current state starts this long (simulation time) after the latest telemetry: "
                   "it must cover the telemetry's age, the solve and the schedule's transit.")
@@ -24,6 +26,9 @@ const SettingsScheme& PlannerScheme() {
                   "Largest boundary / transversality residual of an optimal plan (the paper reaches 1e-8); at "
                   "least 10 times the planner's integration tolerance (1e-12).")
           .Bool("solver.use_warm_start", true, "Start each solve from the nearest earlier solution of the same vehicle.")
+          .Integer("solver.cache_capacity", 128, 0, 100000, "plans",
+                   "Solved plans kept for warm starts (least recently used dropped). Each holds its trajectory "
+                   "(about 15 kB), so this bounds the planner's memory.")
           .Bool("solver.check_analytic_numerically", false,
                 "Models A and B: also solve numerically to check the closed form (costs one solve).")
           .String("state_dir", "", true,
@@ -63,6 +68,11 @@ const SettingsScheme& ExecutorScheme() {
           .Number("prediction_step", 1e-3, AtLeast(1e-6), AtMost(1), "time unit",
                   "RK4 step of the predicted trajectory.")
           .Number("loop_period_s", 0.002, AtLeast(1e-4), AtMost(1), "s", "Period of the executor's loop.")
+          .Number("startup_settle_s", 0.5, AtLeast(0), AtMost(60), "s",
+                  "Wall time to collect the durable schedules and statuses before acting on them, so the newest "
+                  "admission of each vehicle is known before any schedule is started.")
+          .Number("schedule_timeout_s", 5.0, Above(0), AtMost(3600), "s",
+                  "A request the planner reported planned is aborted when its schedule does not arrive within this.")
           .String("state_dir", "", true,
                   "Folder of the executor's durable state; empty: a per-user default.")
           .Integer("retention.max_records", 64, 8, 1000000, "records per vehicle",

@@ -20,6 +20,8 @@ NodeOptions NodeOptionsFrom(const config::SettingValues& v) {
   e.first_telemetry_timeout_s = v.Number("first_telemetry_timeout_s");
   e.prediction_step = v.Number("prediction_step");
   o.loop_period_s = v.Number("loop_period_s");
+  o.startup_settle_s = v.Number("startup_settle_s");
+  e.schedule_timeout_s = v.Number("schedule_timeout_s");
   o.state_dir = v.String("state_dir");
   e.records_per_vehicle = v.Integer("retention.max_records");
   std::string error;

@@ -9,6 +9,7 @@ NodeOptions NodeOptionsFrom(const config::SettingValues& v) {
   NodeOptions o;
   o.worker_threads = v.Integer("worker_threads");
   o.startup_settle_s = v.Number("startup_settle_s");
+  o.service.retransmit_interval_s = v.Number("retransmit_interval_s");
   o.service.planning_lead_time = v.Number("planning_lead_time");
   o.service.rest_rate_tolerance = v.Number("rest_rate_tolerance");
   o.state_dir = v.String("state_dir");
@@ -16,6 +17,7 @@ NodeOptions NodeOptionsFrom(const config::SettingValues& v) {
   o.planner.max_solve_time_ms = v.Number("solver.max_solve_time_ms");
   o.planner.boundary_tolerance = v.Number("solver.boundary_tolerance");
   o.planner.use_warm_start = v.Bool("solver.use_warm_start");
+  o.planner.cache_capacity = static_cast<std::size_t>(v.Integer("solver.cache_capacity"));
   o.planner.check_analytic_numerically = v.Bool("solver.check_analytic_numerically");
   std::string error;
   if (!o.planner.IsValid(&error)) v.Fail("solver", error);
