@@ -190,6 +190,45 @@ TEST(Lifecycle, PlannerKilledWithFourAcknowledgedRequestsOfExitedSendersAnswersT
   for (const auto& [vehicle, requests] : admitted) ExpectExactlyOnce(system, vehicle, requests);
 }
 
+// `retarget request --wait --json` reports the final state the request reached, whichever it
+// is, with the exit code of the table (0 completed, 1 any other final state): three CLIs at
+// once, one preempted by the next, one for a vehicle the planner does not know.
+TEST(Lifecycle, RequestWaitReportsTheFinalStateReachedAndItsExitCode) {
+  System system(RETARGET_TEST_NAME);
+  auto cli = [&](const std::string& vehicle, double psi, bool from_current) {
+    std::vector<std::string> argv{RETARGET_PROCESS_RETARGET, "request", "--domain-id", std::to_string(system.domain()),
+                                  "--config", system.config_dir(), "--vehicle", vehicle, "--psi-deg",
+                                  std::to_string(psi), "--wait", "--json", "--timeout", "60"};
+    if (from_current) argv.push_back("--from-current");
+    return std::make_unique<test::ChildProcess>(argv);
+  };
+  auto first = cli("sc-c", 150.0, false);
+  // Wait until the first is executing, then preempt it from a second CLI.
+  bool executing = false;
+  for (int i = 0; i < 400 && !executing; ++i) {
+    for (const auto& st : system.AllStatuses()) {
+      executing |= st.vehicle_id() == "sc-c" && st.state() == msg::RetargetState::EXECUTING;
+    }
+    std::this_thread::sleep_for(milliseconds(50));
+  }
+  ASSERT_TRUE(executing) << first->Describe();
+  auto second = cli("sc-c", -20.0, true);
+  auto unknown = cli("sc-zz", 10.0, false);
+  struct Expect {
+    test::ChildProcess* process;
+    const char* state;
+    int exit_code;
+  } cases[] = {{first.get(), "\"state\":\"aborted\"", 1},
+               {second.get(), "\"state\":\"completed\"", 0},
+               {unknown.get(), "\"state\":\"rejected\"", 1}};
+  for (const Expect& c : cases) {
+    const auto status = c.process->WaitForExit(seconds(60));
+    ASSERT_TRUE(status) << c.process->Describe();
+    EXPECT_EQ(status->exit_code, c.exit_code) << c.process->Describe();
+    EXPECT_TRUE(c.process->WaitForStdout(c.state, seconds(1))) << c.state << "\n" << c.process->Describe();
+  }
+}
+
 // The plant SIGKILLed mid-manoeuvre and restarted: the request in flight is aborted once
 // (telemetry lost), and after the restart the next request completes.
 TEST(Lifecycle, PlantKilledAndRestartedAbortsTheRequestOnceAndServesTheNext) {
