@@ -530,11 +530,35 @@ Outputs Executor::RequestReplan(const std::string& vehicle_id, VehicleTrack& tra
 }
 
 Outputs Executor::OnPlantRefusal(const std::string& vehicle_id, std::uint64_t command_id,
-                                 const std::string& reason, double) {
+                                 const std::string& reason, double wall_time, bool late) {
   auto it = tracks_.find(vehicle_id);
   if (it == tracks_.end() || !it->second.execution) return {};
   VehicleTrack& track = it->second;
-  if (track.execution->command_id != command_id) return {};
+  Execution& e = *track.execution;
+  if (e.command_id != command_id) return {};
+  if (late && static_cast<int>(e.replans) < options_.max_replans) {
+    // Late, not malformed (a slow host or link): stop the torques, so the state the planner
+    // predicts (under the last command it saw, this hold) is the state the vehicle is in, and
+    // plan again from it.
+    Outputs out;
+    Command hold;
+    hold.vehicle_id = vehicle_id;
+    hold.command_id = track.next_command_id++;
+    hold.request_id = e.request_id;
+    hold.target = e.target;
+    hold.hold = true;
+    e.command_id = hold.command_id;
+    e.segments.clear();
+    e.command_end_time = track.latest ? track.latest->sim_time : 0.0;
+    out.commands.push_back(hold);
+    JournalExecution(vehicle_id, track);
+    out.Append(RequestReplan(vehicle_id, track,
+                             "command " + Id(command_id) + " reached the plant too late (" + reason +
+                                 "); holding and re-planning from the current state",
+                             wall_time));
+    SyncJournal();
+    return out;
+  }
   Outputs out = Abort(vehicle_id, track, "plant refused command " + std::to_string(command_id) + ": " + reason);
   SyncJournal();
   return out;

@@ -233,6 +233,28 @@ TEST(Executor, PlantRefusalAndNoTelemetryAbortWithReasons) {
   EXPECT_NE(refused.statuses[0].reason.find("u1 beyond limit"), std::string::npos);
 }
 
+TEST(Executor, ACommandThatArrivedLateIsHeldAndReplannedNotAborted) {
+  Executor ex({{"sc-a", ModelA()}}, Options());
+  FakePlant plant;
+  ex.OnTelemetry(plant.Step(0.01), 0.0);
+  const Command sent = ex.OnSchedule(BangBangA(1, 1.0), 0.0).commands.at(0);
+  Outputs late = ex.OnPlantRefusal("sc-a", sent.command_id, "command 1 refused (start_in_past): ...", 0.1, true);
+  ASSERT_EQ(late.commands.size(), 1u);
+  EXPECT_TRUE(late.commands[0].hold);
+  ASSERT_EQ(late.replans.size(), 1u);
+  ASSERT_EQ(late.statuses.size(), 1u);
+  EXPECT_EQ(late.statuses[0].state, RequestState::kExecuting);
+  EXPECT_NE(late.statuses[0].reason.find("reached the plant too late"), std::string::npos) << late.statuses[0].reason;
+  EXPECT_TRUE(ex.IsExecuting("sc-a"));
+  // A malformed command is still the end of the request.
+  Executor ex2({{"sc-a", ModelA()}}, Options());
+  ex2.OnTelemetry(plant.Step(0.01), 0.0);
+  const Command bad = ex2.OnSchedule(BangBangA(2, 1.0), 0.0).commands.at(0);
+  Outputs refused = ex2.OnPlantRefusal("sc-a", bad.command_id, "torque_beyond_limit", 0.1, false);
+  ASSERT_EQ(refused.statuses.size(), 1u);
+  EXPECT_EQ(refused.statuses[0].state, RequestState::kAborted);
+}
+
 TEST(Executor, NewRequestPreemptsTheRunningOne) {
   Executor ex({{"sc-a", ModelA()}}, Options());
   FakePlant plant;

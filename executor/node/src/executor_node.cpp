@@ -141,7 +141,8 @@ void ExecutorNode::Process(std::vector<msg::TorqueSchedule> schedules, std::vect
       Publish(executor_.OnPlannerStatus(p, now));
     } else if (s.source() == msg::StatusSource::SOURCE_PLANT_SIM && s.command_id() != 0 &&
                s.state() == msg::RetargetState::COMMAND_REFUSED) {
-      Publish(executor_.OnPlantRefusal(s.vehicle_id(), s.command_id(), s.reason().to_string(), now));
+      Publish(executor_.OnPlantRefusal(s.vehicle_id(), s.command_id(), s.reason().to_string(), now,
+                                       s.refusal() == msg::CommandRefusal::REFUSAL_START_IN_PAST));
     }
   }
 }

@@ -57,6 +57,24 @@ std::string Fixed(double value) {
   return out.str();
 }
 
+msg::CommandRefusal ToMessage(sim::CommandRefusal r) {
+  switch (r) {
+    case sim::CommandRefusal::kNone: return msg::CommandRefusal::REFUSAL_NONE;
+    case sim::CommandRefusal::kUnknownVehicle: return msg::CommandRefusal::REFUSAL_UNKNOWN_VEHICLE;
+    case sim::CommandRefusal::kVehicleFaulted: return msg::CommandRefusal::REFUSAL_VEHICLE_FAULTED;
+    case sim::CommandRefusal::kBadTarget: return msg::CommandRefusal::REFUSAL_BAD_TARGET;
+    case sim::CommandRefusal::kNoSegments: return msg::CommandRefusal::REFUSAL_NO_SEGMENTS;
+    case sim::CommandRefusal::kTooManySegments: return msg::CommandRefusal::REFUSAL_TOO_MANY_SEGMENTS;
+    case sim::CommandRefusal::kNotFinite: return msg::CommandRefusal::REFUSAL_NOT_FINITE;
+    case sim::CommandRefusal::kTorqueBeyondLimit: return msg::CommandRefusal::REFUSAL_TORQUE_BEYOND_LIMIT;
+    case sim::CommandRefusal::kEmptySegment: return msg::CommandRefusal::REFUSAL_EMPTY_SEGMENT;
+    case sim::CommandRefusal::kOverlap: return msg::CommandRefusal::REFUSAL_OVERLAP;
+    case sim::CommandRefusal::kStartInPast: return msg::CommandRefusal::REFUSAL_START_IN_PAST;
+    case sim::CommandRefusal::kBeyondHorizon: return msg::CommandRefusal::REFUSAL_BEYOND_HORIZON;
+  }
+  return msg::CommandRefusal::REFUSAL_NONE;
+}
+
 }  // namespace
 
 sim::Command FromMessage(const msg::TorqueCommand& m) {
@@ -210,7 +228,7 @@ void PlantSimNode::ApplyCommand(const msg::TorqueCommand& m, double sim_now) {
                              "): " + outcome.reason;
   std::fprintf(stderr, "plant_sim: %s: %s\n", command.vehicle_id.c_str(), reason.c_str());
   PublishStatus(command.vehicle_id, command.request_id, command.command_id, msg::RetargetState::COMMAND_REFUSED,
-                reason, pointing_error());
+                reason, pointing_error(), ToMessage(outcome.refusal));
 }
 
 void PlantSimNode::AdvanceAndPublish(double time) {
@@ -221,7 +239,7 @@ void PlantSimNode::AdvanceAndPublish(double time) {
     std::fprintf(stderr, "plant_sim: %s: integration failed, vehicle stopped: %s\n", f.vehicle_id.c_str(),
                  f.reason.c_str());
     PublishStatus(f.vehicle_id, 0, command_id, msg::RetargetState::COMMAND_REFUSED,
-                  "integration failed, vehicle stopped: " + f.reason, 0.0);
+                  "integration failed, vehicle stopped: " + f.reason, 0.0, msg::CommandRefusal::REFUSAL_VEHICLE_FAULTED);
   }
   const double stamp = dds::WallClockSeconds();
   for (std::size_t i = 0; i < plant_.size(); ++i) {
@@ -233,7 +251,7 @@ void PlantSimNode::AdvanceAndPublish(double time) {
 
 void PlantSimNode::PublishStatus(const std::string& vehicle_id, std::uint64_t request_id,
                                  std::uint64_t command_id, msg::RetargetState state,
-                                 const std::string& reason, double pointing_error_rad) {
+                                 const std::string& reason, double pointing_error_rad, msg::CommandRefusal refusal) {
   msg::RetargetStatus s;
   s.vehicle_id(vehicle_id);
   s.request_id(request_id);
@@ -241,6 +259,7 @@ void PlantSimNode::PublishStatus(const std::string& vehicle_id, std::uint64_t re
   s.stamp_s(dds::WallClockSeconds());
   s.source(msg::StatusSource::SOURCE_PLANT_SIM);
   s.state(state);
+  s.refusal(refusal);
   s.reason(reason);
   s.planned_time(0.0);
   s.achieved_time(0.0);

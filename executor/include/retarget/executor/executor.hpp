@@ -182,8 +182,11 @@ class Executor {
   Outputs OnSchedule(const Schedule& schedule, double wall_time);
 
   /// The plant refused a command: aborts the request it served, with the plant's reason.
-  Outputs OnPlantRefusal(const std::string& vehicle_id, std::uint64_t command_id,
-                         const std::string& reason, double wall_time);
+  /// A command that only arrived too late (`late`: its start time had passed at the plant,
+  /// a slow host or link, not a malformed command) is re-planned from the current state
+  /// instead, within max_replans.
+  Outputs OnPlantRefusal(const std::string& vehicle_id, std::uint64_t command_id, const std::string& reason,
+                         double wall_time, bool late = false);
 
   /// A telemetry sample: drift check, re-plan, completion.
   Outputs OnTelemetry(const TelemetrySample& sample, double wall_time);

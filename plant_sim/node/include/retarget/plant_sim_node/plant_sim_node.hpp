@@ -96,7 +96,7 @@ class PlantSimNode {
   void AdvanceAndPublish(double time);
   void PublishStatus(const std::string& vehicle_id, std::uint64_t request_id,
                      std::uint64_t command_id, msg::RetargetState state, const std::string& reason,
-                     double pointing_error_rad);
+                     double pointing_error_rad, msg::CommandRefusal refusal = msg::CommandRefusal::REFUSAL_NONE);
 
   sim::PlantSimSettings settings_;
   sim::PlantSimulation plant_;
