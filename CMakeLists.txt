@@ -62,6 +62,11 @@ add_subdirectory(plant_sim)
 add_subdirectory(planner)
 add_subdirectory(executor)
 add_subdirectory(tools)
+# Deterministic simulation of the request lifecycle (DDS-free, so also in the unit-only and
+# sanitizer builds; tests/ itself is added only with DDS).
+if(BUILD_TESTING)
+  add_subdirectory(tests/simulation)
+endif()
 if(NOT RETARGET_UNIT_ONLY)
   add_subdirectory(idl)
   add_subdirectory(tests)
