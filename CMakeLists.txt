@@ -71,3 +71,6 @@ if(NOT RETARGET_UNIT_ONLY)
   add_subdirectory(idl)
   add_subdirectory(tests)
 endif()
+
+# install(), the build tree's share/retarget/ and `cpack -G DEB` (issue 11).
+include(RetargetInstall)

@@ -1,6 +1,7 @@
 # retarget_config: fleet and settings files (yaml-cpp), DDS-free, used by every process.
 # Every setting of every process is declared once, in src/declared_settings.cpp.
-add_library(retarget_config src/config.cpp src/settings_scheme.cpp src/declared_settings.cpp)
+# src/install_paths.cpp: config and data found relative to the executable (relocatable install).
+add_library(retarget_config src/config.cpp src/settings_scheme.cpp src/declared_settings.cpp src/install_paths.cpp)
 target_include_directories(retarget_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(retarget_config PUBLIC retarget_core PRIVATE yaml-cpp)
 

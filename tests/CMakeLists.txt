@@ -18,6 +18,7 @@ endif()
 # Each folder calls include(RetargetTesting) and retarget_add_integration_test(...).
 add_subdirectory(end_to_end)
 # ---- end of the integration-test list ----
+add_subdirectory(install)
 
 # libFuzzer harnesses (RETARGET_FUZZ=ON) and the replay of their corpus (every build).
 add_subdirectory(fuzz)

@@ -5,14 +5,13 @@
 #   retarget/dds/reader.hpp          Reader<T>: listener thread only enqueues; Take/WaitFor
 #   retarget/dds/blocking_queue.hpp  BlockingQueue<T>
 #   retarget/dds/process.hpp         SIGINT/SIGTERM shutdown flag, wall clock, enum names
-# QoS: config/dds_profiles.xml (default folder compiled in as RETARGET_DEFAULT_CONFIG_DIR).
+# QoS: config/dds_profiles.xml (default folder: share/retarget/config near the executable, retarget/common/install_paths.hpp).
 add_library(retarget_dds STATIC
   src/participant.cpp
   src/endpoints.cpp
   src/process.cpp)
 target_include_directories(retarget_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(retarget_dds PUBLIC retarget_idl retarget_core retarget_config retarget_journal fastrtps fastcdr Threads::Threads)
-target_compile_definitions(retarget_dds PRIVATE RETARGET_DEFAULT_CONFIG_DIR="${RETARGET_CONFIG_DIR}")
 
 if(BUILD_TESTING)
   # In-process tests (label unit): one process, its own domain.

@@ -8,9 +8,8 @@ add_library(retarget_cli_offline
 )
 target_include_directories(retarget_cli_offline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(retarget_cli_offline
-  PUBLIC CLI11::CLI11 retarget_cli_common retarget_planner nlohmann_json::nlohmann_json)
-target_compile_definitions(retarget_cli_offline PRIVATE
-  RETARGET_PAPER_FIGURES_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/../plot/paper_figures.py")
+  PUBLIC CLI11::CLI11 retarget_cli_common retarget_planner nlohmann_json::nlohmann_json PRIVATE retarget_config)
+# paper_figures.py: share/retarget/plot/ found relative to the executable (install_paths.hpp).
 
 if(BUILD_TESTING)
   add_executable(retarget_cli_offline_test offline_commands_test.cpp)

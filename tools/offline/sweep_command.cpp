@@ -5,6 +5,7 @@
 
 #include "exit_codes.hpp"
 
+#include "retarget/common/install_paths.hpp"
 #include "retarget/planner/planner.hpp"
 
 #include <sys/wait.h>
@@ -201,7 +202,7 @@ int RunSweep(const SweepArgs& args) {
         return kExitEnvironment;
       }
     }
-    const int rc = RunPython({RETARGET_PAPER_FIGURES_SCRIPT, "--dir", dir});
+    const int rc = RunPython({config::ShareFile("plot/paper_figures.py"), "--dir", dir});
     if (rc != 0) {
       std::cerr << "retarget sweep: the figure script failed (exit " << rc << ")" << std::endl;
       return kExitEnvironment;

@@ -3,6 +3,8 @@
 #include "online_common.hpp"
 #include "online_commands.hpp"
 
+#include "retarget/common/install_paths.hpp"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -24,7 +26,9 @@ int RunPlot(const PlotArgs& args) {
   // Debian's python3 has numpy and matplotlib (python3-matplotlib); the python3 first on
   // PATH may be another one.
   const std::string python = "/usr/bin/python3";
-  std::vector<std::string> argv = {python, RETARGET_PLOT_SCRIPT, args.csv, "--out", args.out};
+  // share/retarget/plot/ of the install prefix or build tree, found relative to this executable.
+  const std::string script = config::ShareFile("plot/plot_telemetry.py");
+  std::vector<std::string> argv = {python, script, args.csv, "--out", args.out};
   if (!args.vehicle.empty()) {
     argv.push_back("--vehicle");
     argv.push_back(args.vehicle);

@@ -4,6 +4,7 @@
 #include "online_common.hpp"
 #include "online_commands.hpp"
 
+#include "retarget/common/install_paths.hpp"
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
@@ -122,6 +123,12 @@ struct Child {
   }
 };
 
+// A process binary next to this `retarget`: installed (<prefix>/bin/retarget and
+// <prefix>/libexec/retarget/<name>), beside it, or in the build tree. Empty when none exists.
+std::string FindProcess(const std::string& name, const char* build_tree_relative) {
+  return config::FindProgramNearSelf({"../libexec/retarget/" + name, name, build_tree_relative});
+}
+
 int RunUp(const UpArgs& args) {
   dds::InstallShutdownHandlers();
   const std::string domain = std::to_string(args.bus.domain_id);
@@ -135,9 +142,18 @@ int RunUp(const UpArgs& args) {
   };
   std::vector<std::string> plant_extra;
   if (args.real_time_factor > 0) plant_extra = {"--real-time-factor", std::to_string(args.real_time_factor)};
-  add("plant_sim", RETARGET_PLANT_SIM_BIN, plant_extra);
-  add("planner", RETARGET_PLANNER_BIN, {});
-  add("executor", RETARGET_EXECUTOR_BIN, {});
+  const std::pair<const char*, const char*> processes[] = {{"plant_sim", RETARGET_BUILD_PLANT_SIM_REL},
+                                                           {"planner", RETARGET_BUILD_PLANNER_REL},
+                                                           {"executor", RETARGET_BUILD_EXECUTOR_REL}};
+  for (const auto& [name, build_tree_relative] : processes) {
+    const std::string binary = FindProcess(name, build_tree_relative);
+    if (binary.empty()) {
+      std::fprintf(stderr, "[up] cannot find the %s program near %s (looked in ../libexec/retarget/, beside it and %s)\n",
+                   name, config::ExecutableDir().c_str(), build_tree_relative);
+      return kExitEnvironment;
+    }
+    add(name, binary, std::string(name) == "plant_sim" ? plant_extra : std::vector<std::string>{});
+  }
 
   std::printf("[up] starting plant_sim, planner and executor on DDS domain %s with config %s\n", domain.c_str(),
               args.bus.config_dir.c_str());

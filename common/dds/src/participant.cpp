@@ -11,9 +11,7 @@
 
 #include "retarget/dds/detail/endpoints.hpp"
 
-#ifndef RETARGET_DEFAULT_CONFIG_DIR
-#error "RETARGET_DEFAULT_CONFIG_DIR must be defined (common/dds/CMakeLists.txt sets it)"
-#endif
+#include "retarget/common/install_paths.hpp"
 
 // AddressSanitizer builds (RETARGET_SANITIZE): libfastrtps 2.9.1 itself deletes an object
 // through the wrong type in RTPSWriter::~RTPSWriter (ASan "new-delete-type-mismatch", 88 vs 56
@@ -29,7 +27,8 @@ namespace retarget::dds {
 namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 
-std::string DefaultConfigDir() { return RETARGET_DEFAULT_CONFIG_DIR; }
+// Relative to the executable (share/retarget/config of its prefix or build tree): nothing compiled in.
+std::string DefaultConfigDir() { return config::DefaultConfigDir(); }
 
 std::string ProfilesFileIn(const std::string& config_dir) {
   return (std::filesystem::path(config_dir) / std::string(kProfilesFileName)).string();

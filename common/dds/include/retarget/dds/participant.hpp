@@ -31,8 +31,9 @@ namespace retarget::dds {
 /// 7400 + 250 * domain + 11 must stay <= 65535).
 inline constexpr int kMaxDomainId = 232;
 
-/// The config folder compiled in as every process's default `--config`
-/// (compile definition RETARGET_DEFAULT_CONFIG_DIR = the source tree's config/).
+/// Every process's default `--config`: `share/retarget/config` of the executable's prefix
+/// (installed) or build tree (a link to the source tree's config/), found relative to the
+/// executable (config::DefaultConfigDir in retarget/common/install_paths.hpp).
 std::string DefaultConfigDir();
 
 /// `<config_dir>/dds_profiles.xml`, the profiles file of a config folder.
