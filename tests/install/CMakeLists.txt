@@ -11,3 +11,8 @@ target_compile_definitions(install.relocated PRIVATE
   RETARGET_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   RETARGET_CMAKE_COMMAND="${CMAKE_COMMAND}")
 
+# `retarget up --only` (one role per host): two subsets make the system (issue 11).
+retarget_add_integration_test(up.only
+  SOURCES up_only_test.cpp
+  PROCESSES plant_sim planner executor retarget
+  TIMEOUT 120)

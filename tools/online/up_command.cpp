@@ -11,6 +11,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -31,6 +32,8 @@ struct UpArgs {
   double real_time_factor = 0.0;  // 0: the plant's configured value
   double duration_s = 0.0;
   double ready_timeout_s = 20.0;
+  /// The roles to start (`--only`); all three by default.
+  std::vector<std::string> only = {"plant_sim", "planner", "executor"};
 };
 
 std::mutex g_print_mutex;
@@ -146,6 +149,7 @@ int RunUp(const UpArgs& args) {
                                                            {"planner", RETARGET_BUILD_PLANNER_REL},
                                                            {"executor", RETARGET_BUILD_EXECUTOR_REL}};
   for (const auto& [name, build_tree_relative] : processes) {
+    if (std::find(args.only.begin(), args.only.end(), name) == args.only.end()) continue;
     const std::string binary = FindProcess(name, build_tree_relative);
     if (binary.empty()) {
       std::fprintf(stderr, "[up] cannot find the %s program near %s (looked in ../libexec/retarget/, beside it and %s)\n",
@@ -155,7 +159,9 @@ int RunUp(const UpArgs& args) {
     add(name, binary, std::string(name) == "plant_sim" ? plant_extra : std::vector<std::string>{});
   }
 
-  std::printf("[up] starting plant_sim, planner and executor on DDS domain %s with config %s\n", domain.c_str(),
+  std::string names;
+  for (const auto& c : children) names += (names.empty() ? "" : ", ") + c->name;
+  std::printf("[up] starting %s on DDS domain %s with config %s\n", names.c_str(), domain.c_str(),
               args.bus.config_dir.c_str());
   std::fflush(stdout);
   bool started = true;
@@ -206,7 +212,7 @@ int RunUp(const UpArgs& args) {
 
 void AddUpCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<UpArgs>();
-  CLI::App* cmd = app.add_subcommand("up", "start planner, executor and plant_sim; Ctrl-C stops them");
+  CLI::App* cmd = app.add_subcommand("up", "start planner, executor and plant_sim (or --only some); Ctrl-C stops them");
   args->bus.AddTo(cmd);
   cmd->add_option("--real-time-factor", args->real_time_factor,
                   "simulation speed over wall time (default: plant_sim.yaml)")
@@ -215,6 +221,11 @@ void AddUpCommand(CLI::App& app, int& exit_code) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--ready-timeout", args->ready_timeout_s, "seconds allowed for the processes to become ready")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--only", args->only,
+                  "start only these roles, e.g. --only planner,executor on one host and --only plant_sim on "
+                  "another (default: all three)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"plant_sim", "planner", "executor"}));
   cmd->callback([args, &exit_code] { exit_code = RunUp(*args); });
 }
 
