@@ -93,14 +93,27 @@ std::size_t Executor::RecordCount() const {
 // ---- journal -----------------------------------------------------------------------------
 // Records (one line each, journal::Fields):
 //   I incarnation                                   one per start (part of re-plan ids)
+//   Q vehicle seq request_id                        the newest admission seen
+//   O vehicle id seq                                a request taken over (schedule started)
 //   X vehicle id seq angle distance planned first_torque command_id command_end replans
 //     next_command_id n (start end u1 u2)*n          the execution after each command
 //   F vehicle id seq state command_id superseded_by planned achieved error replans
 //     next_command_id reason                          a final state
 
+void Executor::JournalOwnership(const std::string& vehicle_id, std::uint64_t request_id, std::uint64_t seq) {
+  if (!journal_) return;
+  journal_->Append(journal::Fields("O").Add(vehicle_id).Add(request_id).Add(seq).str());
+  ++journal_appends_;
+  dirty_ = true;
+}
+
 void Executor::JournalExecution(const std::string& vehicle_id, const VehicleTrack& track) {
   if (!journal_ || !track.execution) return;
   const Execution& e = *track.execution;
+  if (e.command_id == 0) {  // owned, nothing commanded yet
+    JournalOwnership(vehicle_id, e.request_id, e.seq);
+    return;
+  }
   journal::Fields f("X");
   f.Add(vehicle_id).Add(e.request_id).Add(e.seq).Add(e.target.angle_rad).Add(e.target.distance);
   f.Add(e.planned_time).Add(e.first_torque_time).Add(e.command_id).Add(e.command_end_time);
@@ -137,6 +150,7 @@ void Executor::SyncJournal() {
   if (journal_appends_ < 4 * RecordCount() + 1024) return;
   std::vector<std::string> snapshot{journal::Fields("I").Add(incarnation_).str()};
   for (const auto& [id, track] : tracks_) {
+    snapshot.push_back(journal::Fields("Q").Add(id).Add(track.newest_seq).Add(track.newest_request_id).str());
     for (const std::uint64_t r : track.finished_order) snapshot.push_back(FinalRecord(track.finished.at(r), track.next_command_id));
   }
   journal_->Rewrite(snapshot);
@@ -154,6 +168,7 @@ std::uint64_t Executor::NextReplanId() {
 
 Outputs Executor::Recover(double wall_time) {
   Outputs out;
+  std::map<std::pair<std::string, std::uint64_t>, std::uint64_t> owned;  // taken over, maybe never commanded
   if (journal_) {
     std::size_t damaged = 0;
     const std::vector<std::string> lines = journal_->Load();
@@ -168,7 +183,14 @@ Outputs Executor::Recover(double wall_time) {
         auto it = tracks_.find(j.Text(1));
         if (it == tracks_.end()) continue;  // a vehicle no longer in the fleet
         VehicleTrack& track = it->second;
-        if (j.tag() == "X") {
+        if (j.tag() == "Q") {
+          if (j.Unsigned(2) > track.newest_seq) {
+            track.newest_seq = j.Unsigned(2);
+            track.newest_request_id = j.Unsigned(3);
+          }
+        } else if (j.tag() == "O") {
+          owned[{it->first, j.Unsigned(2)}] = j.Unsigned(3);
+        } else if (j.tag() == "X") {
           Execution e;
           e.request_id = j.Unsigned(2);
           e.seq = j.Unsigned(3);
@@ -209,6 +231,20 @@ Outputs Executor::Recover(double wall_time) {
     }
     (void)damaged;
   }
+  // A request taken over but never commanded before the crash (held for the vehicle's
+  // first telemetry, or re-planning from its start): nothing flies it, and the planner has
+  // seen it acknowledged. It is closed here, once, with the reason.
+  for (const auto& [key, seq] : owned) {
+    VehicleTrack& track = tracks_.at(key.first);
+    if (track.finished.count(key.second) || (track.execution && track.execution->request_id == key.second)) continue;
+    StatusUpdate s;
+    s.vehicle_id = key.first;
+    s.request_id = key.second;
+    s.admission_seq = seq;
+    s.state = RequestState::kAborted;
+    s.reason = "the executor restarted before any torque of it was commanded; send the request again";
+    out.statuses.push_back(Finish(key.first, track, s));
+  }
   ++incarnation_;
   if (journal_) {
     journal_->Append(journal::Fields("I").Add(incarnation_).str());
@@ -248,6 +284,11 @@ void Executor::NoteAdmission(const std::string& vehicle_id, std::uint64_t seq, s
   if (seq > track.newest_seq) {
     track.newest_seq = seq;
     track.newest_request_id = request_id;
+    if (journal_) {  // survives a restart whose replayed history arrives late
+      journal_->Append(journal::Fields("Q").Add(vehicle_id).Add(seq).Add(request_id).str());
+      ++journal_appends_;
+      dirty_ = true;
+    }
   }
 }
 
@@ -329,9 +370,10 @@ Outputs Executor::FollowPlannerStatus(const PlannerStatus& p, double wall_time) 
   using lifecycle::State;
   if (IsReplanId(p.request_id)) {
     if (!track.execution || track.execution->pending_replan != p.request_id) return out;
-    if (p.state == State::kAborted && p.superseded_by != 0) {
-      return Preempt(p.vehicle_id, track, p.superseded_by);  // a newer request was admitted
+    if (p.state == State::kAborted && p.superseded_by != 0 && !IsReplanId(p.superseded_by)) {
+      return Preempt(p.vehicle_id, track, p.superseded_by);  // a newer operator request was admitted
     }
+    if (p.state == State::kAborted && IsReplanId(p.superseded_by)) return out;  // our own newer re-plan
     if (p.state == State::kPlanFailed || p.state == State::kRejected || p.state == State::kAborted) {
       track.execution->pending_replan.reset();
       return RequestReplan(p.vehicle_id, track,
@@ -363,8 +405,7 @@ Outputs Executor::FollowPlannerStatus(const PlannerStatus& p, double wall_time) 
     s.admission_seq = p.admission_seq;
     s.superseded_by = track.newest_request_id;
     s.state = RequestState::kAborted;
-    s.reason = "superseded by request " + Id(track.newest_request_id) + " (admitted later); not flown";
-    s.planned_time = p.state == State::kPlanned ? 0.0 : 0.0;
+    s.reason = "superseded by a newer request of " + p.vehicle_id + " (admitted later); not flown";
     out.statuses.push_back(Finish(p.vehicle_id, track, s));
     SyncJournal();
     return out;
@@ -380,7 +421,10 @@ Outputs Executor::OnSchedule(const Schedule& schedule, double wall_time) {
   VehicleTrack& track = it->second;
   if (IsReplanId(schedule.request_id)) {
     if (track.execution && track.execution->pending_replan == schedule.request_id) {
-      out = Continue(track, schedule, wall_time);
+      // A newer admission seen in this batch (or before) ends the request first: its
+      // re-plan is never flown.
+      out = track.execution->seq < track.newest_seq ? Preempt(schedule.vehicle_id, track, track.newest_request_id)
+                                                     : Continue(track, schedule, wall_time);
       SyncJournal();
     }
     return out;  // else a re-plan nobody waits for any more (request finished meanwhile)
@@ -403,7 +447,7 @@ Outputs Executor::OnSchedule(const Schedule& schedule, double wall_time) {
     s.superseded_by = track.newest_request_id;
     s.state = RequestState::kAborted;
     s.planned_time = schedule.final_time;
-    s.reason = "superseded by request " + Id(track.newest_request_id) + " (admitted later); not flown";
+    s.reason = "superseded by a newer request of " + schedule.vehicle_id + " (admitted later); not flown";
     out.statuses.push_back(Finish(schedule.vehicle_id, track, s));
     SyncJournal();
     return out;
@@ -417,6 +461,7 @@ Outputs Executor::OnSchedule(const Schedule& schedule, double wall_time) {
 Outputs Executor::Start(VehicleTrack& track, const Schedule& schedule, double wall_time) {
   Outputs out;
   const std::string& id = schedule.vehicle_id;
+  JournalOwnership(id, schedule.request_id, schedule.admission_seq);
   Execution e;
   e.request_id = schedule.request_id;
   e.seq = schedule.admission_seq;
@@ -536,7 +581,7 @@ Outputs Executor::OnPlantRefusal(const std::string& vehicle_id, std::uint64_t co
   VehicleTrack& track = it->second;
   Execution& e = *track.execution;
   if (e.command_id != command_id) return {};
-  if (late && static_cast<int>(e.replans) < options_.max_replans) {
+  if (late && (e.pending_replan || static_cast<int>(e.replans) < options_.max_replans)) {
     // Late, not malformed (a slow host or link): stop the torques, so the state the planner
     // predicts (under the last command it saw, this hold) is the state the vehicle is in, and
     // plan again from it.
@@ -552,6 +597,10 @@ Outputs Executor::OnPlantRefusal(const std::string& vehicle_id, std::uint64_t co
     e.command_end_time = track.latest ? track.latest->sim_time : 0.0;
     out.commands.push_back(hold);
     JournalExecution(vehicle_id, track);
+    if (e.pending_replan) {
+      SyncJournal();
+      return out;  // a re-plan is on its way already: it takes over from the held state
+    }
     out.Append(RequestReplan(vehicle_id, track,
                              "command " + Id(command_id) + " reached the plant too late (" + reason +
                                  "); holding and re-planning from the current state",

@@ -46,8 +46,14 @@
 // On a failure the seed, a diagnosis and the event trace are printed (the run is replayed
 // with tracing): RETARGET_SIM_SEED=<seed> RETARGET_SIM_TRACE=1 replays one seed with its trace.
 //
-// What it found in the cores (open; the seeds of the default range that hit them are listed
-// in kKnownFailures and skipped by default), by the diagnosis letter of the failure message:
+// What it found in the cores, by the diagnosis letter of the failure message (all fixed in
+// the commit after b3d3c9d: A the executor journals each request it takes over (O) and
+// closes one never commanded after a restart; B finals re-published in the order they were
+// made; C a re-plan of a superseded request is never flown; D a failed re-solve of a lost
+// hand-over is retried every retransmit interval; F the newest admission is journaled (Q);
+// H superseded closures say the same thing however often they are made; I a re-plan of a
+// forgotten request is ignored; J no second re-plan while one is pending, and a re-plan
+// superseded by another re-plan is not a preemption; sent_at has a flag):
 //   A  Executor::Start reports a request "executing" (which acknowledges the hand-over to the
 //      planner) before it has sent a command for it (schedule arrived late or vehicle not at
 //      the plan's initial state: re-plan; no telemetry yet: waiting), without journaling the
@@ -1911,8 +1917,8 @@ std::string Summary(const Stats& s) {
   return line;
 }
 
-// Seeds of the default range that fail today on bugs of the cores (planner_service.cpp,
-// executor.cpp as of 1be9124; diagnoses A-J of the file's header), not fixed yet. The default run skips
+// Seeds of the default range that fail on bugs of the cores (planner_service.cpp,
+// executor.cpp; diagnoses A-J of the file's header, all fixed since). The default run skips
 // them; RETARGET_SIM_RUN_KNOWN=1 runs them too. Any change of the cores' behaviour reshuffles
 // every schedule after its first difference, so after a fix run the default range with
 // RETARGET_SIM_RUN_KNOWN=1 RETARGET_SIM_MAX_FAILURES=1000 and replace this list by the seeds
@@ -1921,15 +1927,8 @@ struct KnownFailure {
   std::uint64_t seed;
   char diagnosis;
 };
-constexpr KnownFailure kKnownFailures[] = {
-    {55, 'C'},   {89, 'A'},   {90, 'J'},   {116, 'I'},  {130, 'C'},  {148, 'C'},  {196, 'J'},  {200, 'J'},  {242, 'C'},
-    {262, 'J'},  {263, 'C'},  {298, 'C'},  {335, 'J'},  {426, 'C'},  {477, 'J'},  {496, 'A'},  {520, 'C'},  {530, 'C'},
-    {590, 'C'},  {648, 'C'},  {699, 'C'},  {712, 'C'},  {735, 'C'},  {754, 'J'},  {760, 'J'},  {772, 'C'},  {785, 'C'},
-    {789, 'C'},  {831, 'C'},  {858, 'J'},  {874, 'J'},  {986, 'J'},  {1026, 'H'}, {1079, 'J'}, {1094, 'C'}, {1097, 'J'},
-    {1179, 'J'}, {1278, 'C'}, {1330, 'I'}, {1337, 'J'}, {1416, 'J'}, {1456, 'J'}, {1462, 'C'}, {1504, 'C'}, {1565, 'C'},
-    {1574, 'C'}, {1599, 'J'}, {1668, 'J'}, {1698, 'A'}, {1729, 'C'}, {1739, 'C'}, {1789, 'J'}, {1813, 'C'}, {1835, 'C'},
-    {1870, 'C'}, {1881, 'J'}, {1883, 'C'}, {1890, 'H'}, {1917, 'C'}, {1949, 'J'}, {1972, 'J'}, {1992, 'C'},
-};
+// Empty since the fixes of A-J (all of 1..7000 pass with RETARGET_SIM_RUN_KNOWN=1).
+constexpr std::array<KnownFailure, 0> kKnownFailures{};
 
 const KnownFailure* Known(std::uint64_t seed) {
   for (const KnownFailure& k : kKnownFailures) {

@@ -156,6 +156,7 @@ std::vector<Publication> PlannerService::Recover() {
   std::vector<Publication> out;
   if (!journal_) return out;
   std::size_t damaged = 0;
+  std::map<std::string, std::vector<std::uint64_t>> finalized;  // per vehicle, in journal order
   const std::vector<std::string> lines = journal_->Load();
   journal_appends_ = lines.size();
   for (const std::string& line : lines) {
@@ -198,6 +199,7 @@ std::vector<Publication> PlannerService::Recover() {
         r.acknowledged = true;
         r.resend_needed = false;
       } else if (j.tag() == "F") {
+        finalized[vehicle].push_back(key.second);
         r.phase = Phase::kFinal;
         r.final_state = static_cast<State>(j.Unsigned(3));
         r.superseded_by = j.Unsigned(4);
@@ -209,15 +211,18 @@ std::vector<Publication> PlannerService::Recover() {
     }
   }
   if (damaged > 0) std::fprintf(stderr, "planner: %zu damaged journal records skipped\n", damaged);
-  // Every final state again (the last few per vehicle), then the queue.
-  for (auto& [vehicle, q] : queues_) {
+  // The last few final states of each vehicle again, in the order they were made (the
+  // newest finals are the ones a crash may have kept off the wire), then the queue.
+  for (const auto& [vehicle, ids] : finalized) {
     std::vector<const Record*> finals;
-    for (const std::uint64_t id : q.order) {
-      const Record& r = records_.at({vehicle, id});
-      if (r.phase == Phase::kFinal) finals.push_back(&r);
+    for (auto id = ids.rbegin(); id != ids.rend() && finals.size() < kRepublishPerVehicle; ++id) {
+      const auto r = records_.find({vehicle, *id});
+      if (r != records_.end() && r->second.phase == Phase::kFinal &&
+          std::find(finals.begin(), finals.end(), &r->second) == finals.end()) {
+        finals.push_back(&r->second);
+      }
     }
-    const std::size_t from = finals.size() > kRepublishPerVehicle ? finals.size() - kRepublishPerVehicle : 0;
-    for (std::size_t i = from; i < finals.size(); ++i) out.push_back(Republish(*finals[i]));
+    for (auto r = finals.rbegin(); r != finals.rend(); ++r) out.push_back(Republish(**r));
   }
   for (auto& [vehicle, q] : queues_) {
     for (const std::uint64_t id : q.order) {
@@ -329,8 +334,13 @@ std::optional<Publication> PlannerService::AdmitOne(const Request& request) {
   if (replan) {
     const auto op = records_.find({request.vehicle_id, request.replaces_request_id});
     if (op == records_.end()) {
-      return Status(request, 0, State::kRejected,
-                    "re-plan of request " + Id(request.replaces_request_id) + ", which this planner does not know");
+      // A replay of the executor's durable re-plan history (the request it served was
+      // forgotten long ago): nobody waits for it; answering would give the re-plan id a
+      // second final state. An executor really waiting times out (replan_timeout_s).
+      std::fprintf(stderr, "planner: ignored re-plan %llu of %s: request %llu is not remembered\n",
+                   static_cast<unsigned long long>(request.request_id), request.vehicle_id.c_str(),
+                   static_cast<unsigned long long>(request.replaces_request_id));
+      return std::nullopt;
     }
     r.seq = op->second.seq;
     const bool newest = op->second.seq == q.latest_seq && request.replaces_request_id == q.latest_request_id;
@@ -490,12 +500,18 @@ std::vector<Publication> PlannerService::Finish(const Job& job, const Answer& an
     r.resend_needed = false;
     if (answer.kind == Answer::Kind::kPlanned) {
       r.answer = shared;
+      r.sent = true;
       r.sent_at = now_s_;
       Publication p = Status(r.request, r.seq, State::kPlanned, answer.reason);
       p.planned_time = planned_time;
       p.schedule = shared;
       out.push_back(std::move(p));
     } else {
+      // Said again (and solved again) every retransmit interval until the executor
+      // acknowledges: it closes the request when no schedule follows (schedule_timeout_s).
+      r.resend_needed = true;
+      r.sent = true;
+      r.sent_at = now_s_;
       out.push_back(Status(r.request, r.seq, State::kPlanned,
                            "planned before a planner restart; solving it again failed: " + answer.reason));
     }
@@ -522,6 +538,7 @@ std::vector<Publication> PlannerService::Finish(const Job& job, const Answer& an
     r.acknowledged = is_replan;  // a lost re-plan is the executor's to ask again
     if (!is_replan) {
       r.answer = shared;
+      r.sent = true;
       r.sent_at = now_s_;
     }
     if (journal_) {
@@ -547,25 +564,28 @@ std::vector<Publication> PlannerService::Tick(double now_s) {
     for (const std::uint64_t id : q.order) {
       Record& r = records_.at({vehicle, id});
       if (r.phase != Phase::kHandedOver || r.acknowledged) continue;
-      if (r.sent_at >= 0 && now_s - r.sent_at < options_.retransmit_interval_s) continue;
+      if (r.sent && now_s - r.sent_at < options_.retransmit_interval_s) continue;
       if (r.answer) {
         Publication p = Status(r.request, r.seq, State::kPlanned, r.answer->reason);
         p.planned_time = r.planned_time;
         p.schedule = r.answer;
         p.with_status = false;
         out.push_back(std::move(p));
-        r.sent_at = now_s;
+        r.sent = true;
+          r.sent_at = now_s;
       } else if (r.resend_needed) {
         const bool newest = r.seq == q.latest_seq && id == q.latest_request_id;
         if (newest && !q.pending && !q.solving) {
           q.pending = id;  // solved again, published again (Finish)
           q.pending_order = ++admission_counter_;
+          r.sent = true;
           r.sent_at = now_s;
         } else if (!newest) {
           // Superseded while the schedule was lost: the executor closes it on this status.
           Publication p = Status(r.request, r.seq, State::kPlanned, "planned before a planner restart; superseded");
           p.planned_time = r.planned_time;
           out.push_back(std::move(p));
+          r.sent = true;
           r.sent_at = now_s;
         }
       }

@@ -201,7 +201,9 @@ TEST_F(PlannerServiceTest, ReplansBelongToTheirRequestAndAreSupersededWithIt) {
   Request unknown = replan;
   unknown.request_id += 1;
   unknown.replaces_request_id = 77;
-  EXPECT_EQ(AdmitOne(service, unknown).at(0).state, State::kRejected);
+  // A re-plan of a request the planner does not remember is a replay of the executor's
+  // durable history: ignored (answering it could give its id a second final state).
+  EXPECT_TRUE(AdmitOne(service, unknown).empty());
 }
 
 TEST_F(PlannerServiceTest, RecordsAreBoundedPerVehicle) {

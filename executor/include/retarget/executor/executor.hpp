@@ -247,6 +247,7 @@ class Executor {
   StatusUpdate Finish(const std::string& vehicle_id, VehicleTrack& track, StatusUpdate final_status);
   Outputs Preempt(const std::string& vehicle_id, VehicleTrack& track, std::uint64_t by_request_id);
   void JournalExecution(const std::string& vehicle_id, const VehicleTrack& track);
+  void JournalOwnership(const std::string& vehicle_id, std::uint64_t request_id, std::uint64_t seq);
   void SyncJournal();
   std::uint64_t NextReplanId();
   Outputs Continue(VehicleTrack& track, const Schedule& schedule, double wall_time);

@@ -149,7 +149,8 @@ class PlannerService {
     bool acknowledged = false;            // handed over and seen by the executor
     bool resend_needed = false;           // handed over before a restart: no schedule held
     std::shared_ptr<const Answer> answer; // held while handed over and unacknowledged
-    double sent_at = -1.0;
+    bool sent = false;                    // published at least once (sent_at valid)
+    double sent_at = 0.0;
   };
   struct VehicleQueue {
     std::uint64_t latest_seq = 0;         // admission sequence of the newest operator request
