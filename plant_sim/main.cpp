@@ -4,6 +4,7 @@
 //   plant_sim [--domain-id N] [--config DIR] [--duration S] [--real-time-factor X]
 //             [--telemetry-rate-hz F] [--as-fast-as-possible]
 #include "retarget/common/config.hpp"
+#include "retarget/dds/node_main.hpp"  // DiscoveryServerValidator
 #include "retarget/dds/participant.hpp"
 #include "retarget/dds/process.hpp"
 #include "retarget/plant_sim_node/plant_sim_node.hpp"
@@ -45,6 +46,10 @@ int Main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_flag("--as-fast-as-possible", as_fast_as_possible,
                "never sleep (benchmarks; clients cannot time-tag commands against telemetry)");
+  std::string discovery_servers;
+  app.add_option("--discovery-server", discovery_servers,
+                 "Fast DDS Discovery Server instead of multicast: HOST:PORT[,HOST:PORT] (the i-th runs `fastdds discovery -i i`; several for redundancy)")
+      ->check(dds::DiscoveryServerValidator());
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -60,6 +65,7 @@ int Main(int argc, char** argv) {
     participant_options.domain_id = domain_id;
     participant_options.profiles_file = dds::ProfilesFileIn(config_dir);
     participant_options.name = "plant_sim";
+    participant_options.discovery_servers = discovery_servers;
     dds::Participant participant(participant_options);
     plant_sim_node::PlantSimNode node(participant, fleet, settings);
 

@@ -19,6 +19,7 @@ endif()
 add_subdirectory(end_to_end)
 # ---- end of the integration-test list ----
 add_subdirectory(install)
+add_subdirectory(discovery)
 
 # libFuzzer harnesses (RETARGET_FUZZ=ON) and the replay of their corpus (every build).
 add_subdirectory(fuzz)

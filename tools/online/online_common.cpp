@@ -2,6 +2,7 @@
 
 #include "retarget/common/config.hpp"
 #include "retarget/core/dynamics.hpp"
+#include "retarget/dds/node_main.hpp"  // DiscoveryServerValidator
 #include "retarget/dds/process.hpp"
 
 #include <nlohmann/json.hpp>
@@ -39,6 +40,10 @@ void BusOptions::AddTo(CLI::App* command) {
       ->check(CLI::Range(0, dds::kMaxDomainId));
   command->add_option("--config", config_dir, "config folder holding dds_profiles.xml and vehicles.yaml")
       ->check(CLI::ExistingDirectory);
+  command
+      ->add_option("--discovery-server", discovery_servers,
+                   "Fast DDS Discovery Server instead of multicast: HOST:PORT[,HOST:PORT] (the i-th runs `fastdds discovery -i i`; several for redundancy)")
+      ->check(dds::DiscoveryServerValidator());
 }
 
 CLI::Validator VehicleIdValidator() {
@@ -76,6 +81,7 @@ std::unique_ptr<dds::Participant> BusOptions::Connect(const std::string& name) c
   options.domain_id = domain_id;
   options.profiles_file = dds::ProfilesFileIn(config_dir);
   options.name = name;
+  options.discovery_servers = discovery_servers;
   return std::make_unique<dds::Participant>(options);
 }
 

@@ -12,11 +12,13 @@
 
 namespace retarget::tools {
 
-/// --domain-id and --config, shared by every subcommand that talks DDS.
+/// --domain-id, --config and --discovery-server, shared by every subcommand that talks DDS.
 struct BusOptions {
   int domain_id = 0;
   std::string config_dir;
-  /// Adds the two options to `command`. The domain defaults to $RETARGET_DOMAIN_ID or 0.
+  /// Fast DDS Discovery Server list (`--discovery-server HOST:PORT[,HOST:PORT]`); empty: multicast.
+  std::string discovery_servers;
+  /// Adds the options to `command`. The domain defaults to $RETARGET_DOMAIN_ID or 0.
   void AddTo(CLI::App* command);
   /// Creates the participant; throws dds::DdsError with a message naming the problem.
   std::unique_ptr<dds::Participant> Connect(const std::string& name) const;

@@ -140,6 +140,9 @@ int RunUp(const UpArgs& args) {
     auto c = std::make_unique<Child>();
     c->name = name;
     c->argv = {binary, "--domain-id", domain, "--config", args.bus.config_dir};
+    if (!args.bus.discovery_servers.empty()) {
+      c->argv.insert(c->argv.end(), {"--discovery-server", args.bus.discovery_servers});
+    }
     for (auto& e : extra) c->argv.push_back(std::move(e));
     children.push_back(std::move(c));
   };

@@ -8,6 +8,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 
 #include "retarget/dds/detail/endpoints.hpp"
 
@@ -42,6 +43,52 @@ void ValidateDomainId(long long domain_id) {
     throw DdsError(message.str());
   }
 }
+
+std::string ParseDiscoveryServers(const std::string& list) {
+  std::string ros_form;
+  std::size_t begin = 0;
+  bool any = false;
+  for (;;) {
+    const std::size_t end = list.find(',', begin);
+    const std::string item = list.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+    if (!item.empty()) {
+      const std::size_t colon = item.rfind(':');
+      const std::string host = colon == std::string::npos ? std::string() : item.substr(0, colon);
+      const std::string port = colon == std::string::npos ? std::string() : item.substr(colon + 1);
+      bool port_ok = !port.empty() && port.size() <= 5 && port.find_first_not_of("0123456789") == std::string::npos;
+      if (port_ok) port_ok = std::stoi(port) >= 1 && std::stoi(port) <= 65535;
+      if (host.empty() || !port_ok || host.find_first_of(" ;") != std::string::npos) {
+        throw DdsError("discovery server '" + item + "' is not HOST:PORT (e.g. 10.77.0.1:11811; port 1..65535) in '" +
+                       list + "'");
+      }
+      any = true;
+    }
+    ros_form += item;
+    if (end == std::string::npos) break;
+    ros_form += ';';
+    begin = end + 1;
+  }
+  if (!any) throw DdsError("discovery server list '" + list + "' names no server (HOST:PORT[,HOST:PORT])");
+  return ros_form;
+}
+
+namespace {
+
+// Makes `qos` a Discovery Server CLIENT of the servers of `list` (ParseDiscoveryServers).
+void UseDiscoveryServers(const std::string& list, fdds::DomainParticipantQos& qos) {
+  namespace frtps = eprosima::fastrtps::rtps;
+  eprosima::fastdds::rtps::RemoteServerList_t servers;
+  if (!eprosima::fastdds::rtps::load_environment_server_info(ParseDiscoveryServers(list), servers) ||
+      servers.empty()) {
+    throw DdsError("Fast DDS could not use the discovery server list '" + list +
+                   "' (a host name that does not resolve? Fast DDS printed the details above)");
+  }
+  auto& discovery = qos.wire_protocol().builtin.discovery_config;
+  discovery.discoveryProtocol = frtps::DiscoveryProtocol_t::CLIENT;
+  discovery.m_DiscoveryServers = servers;
+}
+
+}  // namespace
 
 namespace detail {
 
@@ -94,6 +141,7 @@ ParticipantCore::ParticipantCore(const ParticipantOptions& options) : domain_id_
                    options.participant_profile + "'");
   }
   if (!options.name.empty()) qos.name(options.name);
+  if (!options.discovery_servers.empty()) UseDiscoveryServers(options.discovery_servers, qos);
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options.domain_id), qos);
   if (participant_ == nullptr) {
     throw DdsError("Fast DDS could not create a participant on domain " + std::to_string(options.domain_id) +

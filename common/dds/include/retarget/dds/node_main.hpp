@@ -26,6 +26,20 @@
 
 namespace retarget::dds {
 
+/// CLI11 check of a `--discovery-server` value (ParseDiscoveryServers): a usage error naming it.
+inline CLI::Validator DiscoveryServerValidator() {
+  return CLI::Validator(
+      [](std::string& list) {
+        try {
+          ParseDiscoveryServers(list);
+        } catch (const std::exception& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      },
+      "HOST:PORT[,HOST:PORT]", "discovery server list");
+}
+
 /// Runs `Node` (constructed as Node(participant, fleet, options), then Run(keep_running))
 /// until SIGINT/SIGTERM or --duration. `load_options` turns the settings file into the
 /// node's options. Returns the process exit status.
@@ -46,6 +60,10 @@ int NodeMain(int argc, char** argv, const std::string& name, const std::string& 
                  "$RETARGET_STATE_DIR or ~/.local/state/retarget, then domain-<id>/" + name + ")");
   app.add_option("--duration", duration_s, "exit by itself after S wall seconds (0: run until SIGINT/SIGTERM)")
       ->check(CLI::NonNegativeNumber);
+  std::string discovery_servers;
+  app.add_option("--discovery-server", discovery_servers,
+                 "Fast DDS Discovery Server instead of multicast: HOST:PORT[,HOST:PORT] (the i-th runs `fastdds discovery -i i`; several for redundancy)")
+      ->check(DiscoveryServerValidator());
   CLI11_PARSE(app, argc, argv);
   try {
     const config::Fleet fleet = config::LoadFleet(config::ConfigPath(config_dir, "vehicles.yaml"));
@@ -59,6 +77,7 @@ int NodeMain(int argc, char** argv, const std::string& name, const std::string& 
     participant_options.domain_id = domain_id;
     participant_options.profiles_file = ProfilesFileIn(config_dir);
     participant_options.name = name;
+    participant_options.discovery_servers = discovery_servers;
     Participant participant(participant_options);
     Node node(participant, fleet, options);
     const auto stop_at = std::chrono::steady_clock::now() + std::chrono::duration<double>(duration_s);

@@ -42,6 +42,11 @@ std::string ProfilesFileIn(const std::string& config_dir);
 /// Throws DdsError naming the value unless 0 <= domain_id <= kMaxDomainId.
 void ValidateDomainId(long long domain_id);
 
+/// Checks a `--discovery-server` list, "HOST:PORT[,HOST:PORT...]" (IPv4 address or host name,
+/// port 1..65535; an empty item keeps its server id unused). Returns it in Fast DDS's
+/// ROS_DISCOVERY_SERVER form ("HOST:PORT;HOST:PORT"). Throws DdsError naming the bad item.
+std::string ParseDiscoveryServers(const std::string& list);
+
 /// How to build a Participant. Every field has a usable default.
 struct ParticipantOptions {
   /// DDS domain, 0..kMaxDomainId. Processes that must talk share it; tests use their own.
@@ -52,6 +57,12 @@ struct ParticipantOptions {
   std::string participant_profile = std::string(profile::kParticipant);
   /// Participant name shown by discovery tools (e.g. "plant_sim"); empty keeps the profile's.
   std::string name;
+  /// Fast DDS Discovery Server instead of multicast discovery (`--discovery-server`):
+  /// "HOST:PORT[,HOST:PORT...]", the i-th being the server of id i (`fastdds discovery -i i -l
+  /// HOST -p PORT`, GUID prefix 44.53.<i>.5f.45.50.52.4f.53.49.4d.41). The participant is then a
+  /// discovery CLIENT of every listed server (several: redundancy) and sends no multicast.
+  /// Empty: the profile's discovery (SIMPLE multicast by default). See ParseDiscoveryServers.
+  std::string discovery_servers;
 };
 
 namespace detail {
