@@ -2,7 +2,7 @@
 // SIGINT/SIGTERM, waits, stops. Everything else is in retarget_plant_sim_node / retarget_sim.
 //
 //   plant_sim [--domain-id N] [--config DIR] [--duration S] [--real-time-factor X]
-//             [--telemetry-rate-hz F] [--as-fast-as-possible]
+//             [--telemetry-rate-hz F] [--as-fast-as-possible] [--security DIR]
 #include "retarget/common/config.hpp"
 #include "retarget/dds/node_main.hpp"  // DiscoveryServerValidator
 #include "retarget/dds/participant.hpp"
@@ -46,6 +46,10 @@ int Main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_flag("--as-fast-as-possible", as_fast_as_possible,
                "never sleep (benchmarks; clients cannot time-tag commands against telemetry)");
+  std::string security_dir;
+  app.add_option("--security", security_dir,
+                 "DDS Security: the folder made by `retarget security init`; the plant authenticates as its "
+                 "'plant_sim' identity (docs/SECURITY.md). Default: no security");
   std::string discovery_servers;
   app.add_option("--discovery-server", discovery_servers,
                  "Fast DDS Discovery Server instead of multicast: HOST:PORT[,HOST:PORT] (the i-th runs `fastdds discovery -i i`; several for redundancy)")
@@ -66,6 +70,10 @@ int Main(int argc, char** argv) {
     participant_options.profiles_file = dds::ProfilesFileIn(config_dir);
     participant_options.name = "plant_sim";
     participant_options.discovery_servers = discovery_servers;
+    if (app.count("--security") > 0) {  // also when given empty: an error, never no security
+      participant_options.security_dir = security_dir;
+      participant_options.security_identity = "plant_sim";
+    }
     dds::Participant participant(participant_options);
     plant_sim_node::PlantSimNode node(participant, fleet, settings);
 

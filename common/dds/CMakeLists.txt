@@ -5,13 +5,18 @@
 #   retarget/dds/reader.hpp          Reader<T>: listener thread only enqueues; Take/WaitFor
 #   retarget/dds/blocking_queue.hpp  BlockingQueue<T>
 #   retarget/dds/process.hpp         SIGINT/SIGTERM shutdown flag, wall clock, enum names
+#   retarget/dds/security.hpp        DDS Security: the files of a `retarget security init` folder, checked
 # QoS: config/dds_profiles.xml (default folder: share/retarget/config near the executable, retarget/common/install_paths.hpp).
 add_library(retarget_dds STATIC
   src/participant.cpp
   src/endpoints.cpp
-  src/process.cpp)
+  src/process.cpp
+  src/security.cpp)
 target_include_directories(retarget_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(retarget_dds PUBLIC retarget_idl retarget_core retarget_config retarget_journal fastrtps fastcdr Threads::Threads)
+# The security files are checked with OpenSSL (the library Fast DDS's security plugins use).
+find_package(OpenSSL REQUIRED)
+target_link_libraries(retarget_dds PRIVATE OpenSSL::Crypto)
 
 if(BUILD_TESTING)
   # In-process tests (label unit): one process, its own domain.

@@ -41,9 +41,15 @@ void BusOptions::AddTo(CLI::App* command) {
   command->add_option("--config", config_dir, "config folder holding dds_profiles.xml and vehicles.yaml")
       ->check(CLI::ExistingDirectory);
   command
+      ->add_option("--security", security_dir,
+                   "DDS Security: the folder made by `retarget security init` (docs/SECURITY.md); default: no security")
+      ->each([this](const std::string&) { secure = true; });
+  command
       ->add_option("--discovery-server", discovery_servers,
                    "Fast DDS Discovery Server instead of multicast: HOST:PORT[,HOST:PORT] (the i-th runs `fastdds discovery -i i`; several for redundancy)")
       ->check(dds::DiscoveryServerValidator());
+  command->add_option("--identity", identity,
+                      "with --security: the identity folder to authenticate as (default operator)");
 }
 
 CLI::Validator VehicleIdValidator() {
@@ -82,6 +88,10 @@ std::unique_ptr<dds::Participant> BusOptions::Connect(const std::string& name) c
   options.profiles_file = dds::ProfilesFileIn(config_dir);
   options.name = name;
   options.discovery_servers = discovery_servers;
+  if (secure) {
+    options.security_dir = security_dir;
+    options.security_identity = identity;
+  }
   return std::make_unique<dds::Participant>(options);
 }
 

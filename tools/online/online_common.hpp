@@ -12,10 +12,17 @@
 
 namespace retarget::tools {
 
-/// --domain-id, --config and --discovery-server, shared by every subcommand that talks DDS.
+/// --domain-id, --config, --discovery-server, --security and --identity, shared by every subcommand
+/// that talks DDS.
 struct BusOptions {
   int domain_id = 0;
   std::string config_dir;
+  /// DDS Security folder (`retarget security init`); empty: no security.
+  std::string security_dir;
+  /// True when --security was given (even empty: an error, never an insecure participant).
+  bool secure = false;
+  /// The identity of the security folder the CLI authenticates as (default "operator").
+  std::string identity = "operator";
   /// Fast DDS Discovery Server list (`--discovery-server HOST:PORT[,HOST:PORT]`); empty: multicast.
   std::string discovery_servers;
   /// Adds the options to `command`. The domain defaults to $RETARGET_DOMAIN_ID or 0.

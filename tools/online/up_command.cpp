@@ -5,6 +5,8 @@
 #include "online_commands.hpp"
 
 #include "retarget/common/install_paths.hpp"
+#include "retarget/dds/security.hpp"
+
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
@@ -134,12 +136,25 @@ std::string FindProcess(const std::string& name, const char* build_tree_relative
 
 int RunUp(const UpArgs& args) {
   dds::InstallShutdownHandlers();
+  if (args.bus.secure) {
+    // Every role's files checked before anything starts: one clear error naming the file.
+    try {
+      for (const std::string& role : args.only) {  // the roles this `up` starts
+        dds::CheckSecurityFiles(dds::SecurityFilesIn(args.bus.security_dir, role));
+      }
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "[up] %s\n", e.what());
+      return kExitEnvironment;
+    }
+  }
   const std::string domain = std::to_string(args.bus.domain_id);
   std::vector<std::unique_ptr<Child>> children;
   auto add = [&](const std::string& name, const std::string& binary, std::vector<std::string> extra) {
     auto c = std::make_unique<Child>();
     c->name = name;
     c->argv = {binary, "--domain-id", domain, "--config", args.bus.config_dir};
+    // Each process authenticates as its own role's identity of the folder.
+    if (args.bus.secure) c->argv.insert(c->argv.end(), {"--security", args.bus.security_dir});
     if (!args.bus.discovery_servers.empty()) {
       c->argv.insert(c->argv.end(), {"--discovery-server", args.bus.discovery_servers});
     }
@@ -164,8 +179,9 @@ int RunUp(const UpArgs& args) {
 
   std::string names;
   for (const auto& c : children) names += (names.empty() ? "" : ", ") + c->name;
-  std::printf("[up] starting %s on DDS domain %s with config %s\n", names.c_str(), domain.c_str(),
-              args.bus.config_dir.c_str());
+  std::printf("[up] starting %s on DDS domain %s with config %s%s%s\n", names.c_str(), domain.c_str(),
+              args.bus.config_dir.c_str(), args.bus.secure ? ", DDS Security " : "",
+              args.bus.secure ? args.bus.security_dir.c_str() : "");
   std::fflush(stdout);
   bool started = true;
   for (auto& c : children) started = c->Start() && started;

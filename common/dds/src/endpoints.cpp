@@ -85,6 +85,12 @@ WriterCore::WriterCore(std::shared_ptr<ParticipantCore> participant, const Write
   listener_ = std::make_unique<Listener>(*this);
   writer_ = participant_->publisher()->create_datawriter(topic, qos, listener_.get(), fdds::StatusMask::all());
   if (writer_ == nullptr) {
+    if (!participant_->security_identity().empty()) {
+      throw DdsError("Fast DDS refused to create the writer of '" + topic_name_ + "' for DDS Security identity '" +
+                     participant_->security_identity() +
+                     "': its permissions do not allow publishing this topic (or the QoS of profile '" +
+                     settings.profile + "' is inconsistent; Fast DDS printed the reason above)");
+    }
     throw DdsError("Fast DDS refused to create the writer of '" + topic_name_ + "' with profile '" +
                    settings.profile + "' of '" + participant_->profiles_file() +
                    "' (inconsistent QoS? Fast DDS printed the reason above)");
@@ -166,6 +172,12 @@ ReaderCore::ReaderCore(std::shared_ptr<ParticipantCore> participant, const Reade
   listener_ = std::make_unique<Listener>(*this);
   reader_ = participant_->subscriber()->create_datareader(topic, qos, listener_.get(), fdds::StatusMask::all());
   if (reader_ == nullptr) {
+    if (!participant_->security_identity().empty()) {
+      throw DdsError("Fast DDS refused to create the reader of '" + topic_name_ + "' for DDS Security identity '" +
+                     participant_->security_identity() +
+                     "': its permissions do not allow subscribing to this topic (or the QoS of profile '" +
+                     settings.profile + "' is inconsistent; Fast DDS printed the reason above)");
+    }
     throw DdsError("Fast DDS refused to create the reader of '" + topic_name_ + "' with profile '" +
                    settings.profile + "' of '" + participant_->profiles_file() +
                    "' (inconsistent QoS? Fast DDS printed the reason above)");

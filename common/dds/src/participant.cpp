@@ -11,6 +11,7 @@
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 
 #include "retarget/dds/detail/endpoints.hpp"
+#include "retarget/dds/security.hpp"
 
 #include "retarget/common/install_paths.hpp"
 
@@ -142,11 +143,22 @@ ParticipantCore::ParticipantCore(const ParticipantOptions& options) : domain_id_
   }
   if (!options.name.empty()) qos.name(options.name);
   if (!options.discovery_servers.empty()) UseDiscoveryServers(options.discovery_servers, qos);
+  // DDS Security: every file checked first (an error names it), then the builtin plugins
+  // switched on. There is no path from a security folder to an insecure participant: a
+  // folder that cannot be used throws, and so does Fast DDS refusing it.
+  std::string security_note;
+  if (!options.security_dir.empty() || !options.security_identity.empty()) {
+    const SecurityFiles files = SecurityFilesIn(options.security_dir, options.security_identity);
+    CheckSecurityFiles(files);
+    for (const auto& [name, value] : SecurityProperties(files)) qos.properties().properties().emplace_back(name, value);
+    security_identity_ = files.identity;
+    security_note = " and DDS Security identity '" + files.identity + "' of " + files.dir;
+  }
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options.domain_id), qos);
   if (participant_ == nullptr) {
     throw DdsError("Fast DDS could not create a participant on domain " + std::to_string(options.domain_id) +
-                   " with profile '" + options.participant_profile + "' of '" + profiles_file_ +
-                   "' (Fast DDS printed the reason above)");
+                   " with profile '" + options.participant_profile + "' of '" + profiles_file_ + "'" + security_note +
+                   " (Fast DDS printed the reason above)");
   }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
@@ -216,6 +228,8 @@ Participant::~Participant() = default;
 int Participant::domain_id() const { return core_->domain_id(); }
 
 const std::string& Participant::profiles_file() const { return core_->profiles_file(); }
+
+bool Participant::secure() const { return !core_->security_identity().empty(); }
 
 eprosima::fastdds::dds::DomainParticipant* Participant::native() const { return core_->participant(); }
 

@@ -2,8 +2,9 @@
 
 /// @file
 /// The main() of a node process that reads the fleet and one settings file: options
-/// --domain-id, --config, --duration; SIGINT/SIGTERM; a clear message and exit status 1 on a
-/// bad config (naming file and key) or DDS failure. Used by the planner and the executor:
+/// --domain-id, --config, --duration, --state-dir, --security (DDS Security, the role's identity
+/// = `name`); SIGINT/SIGTERM; a clear message and exit status 1 on a bad config (naming file
+/// and key) or DDS failure. Used by the planner and the executor:
 ///
 /// @code
 ///   int main(int argc, char** argv) {
@@ -60,6 +61,10 @@ int NodeMain(int argc, char** argv, const std::string& name, const std::string& 
                  "$RETARGET_STATE_DIR or ~/.local/state/retarget, then domain-<id>/" + name + ")");
   app.add_option("--duration", duration_s, "exit by itself after S wall seconds (0: run until SIGINT/SIGTERM)")
       ->check(CLI::NonNegativeNumber);
+  std::string security_dir;
+  app.add_option("--security", security_dir,
+                 "DDS Security: the folder made by `retarget security init`; this process authenticates as its '" +
+                     name + "' identity (docs/SECURITY.md). Default: no security");
   std::string discovery_servers;
   app.add_option("--discovery-server", discovery_servers,
                  "Fast DDS Discovery Server instead of multicast: HOST:PORT[,HOST:PORT] (the i-th runs `fastdds discovery -i i`; several for redundancy)")
@@ -78,6 +83,10 @@ int NodeMain(int argc, char** argv, const std::string& name, const std::string& 
     participant_options.profiles_file = ProfilesFileIn(config_dir);
     participant_options.name = name;
     participant_options.discovery_servers = discovery_servers;
+    if (app.count("--security") > 0) {  // also when given empty: an error, never no security
+      participant_options.security_dir = security_dir;
+      participant_options.security_identity = name;  // the role: planner, executor
+    }
     Participant participant(participant_options);
     Node node(participant, fleet, options);
     const auto stop_at = std::chrono::steady_clock::now() + std::chrono::duration<double>(duration_s);

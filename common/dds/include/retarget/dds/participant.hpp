@@ -57,6 +57,16 @@ struct ParticipantOptions {
   std::string participant_profile = std::string(profile::kParticipant);
   /// Participant name shown by discovery tools (e.g. "plant_sim"); empty keeps the profile's.
   std::string name;
+  /// DDS Security (docs/SECURITY.md): the folder made by `retarget security init` (processes'
+  /// `--security DIR`). Empty: a plain participant without security. Otherwise the participant
+  /// authenticates with the identity `security_identity` of that folder, is access-controlled
+  /// by its governance and permissions, and encrypts/signs as the governance says; every file
+  /// is checked first (SecurityFilesIn, CheckSecurityFiles in security.hpp) and a missing or
+  /// invalid one is a DdsError naming it, never a fall-back to an insecure participant.
+  std::string security_dir;
+  /// The identity folder inside `security_dir`: a role ("planner", "executor", "plant_sim",
+  /// "operator") or an identity added later (e.g. "operator-alice"). Required with security_dir.
+  std::string security_identity;
   /// Fast DDS Discovery Server instead of multicast discovery (`--discovery-server`):
   /// "HOST:PORT[,HOST:PORT...]", the i-th being the server of id i (`fastdds discovery -i i -l
   /// HOST -p PORT`, GUID prefix 44.53.<i>.5f.45.50.52.4f.53.49.4d.41). The participant is then a
@@ -90,6 +100,8 @@ class Participant {
   int domain_id() const;
   /// The profiles file loaded (absolute or as given).
   const std::string& profiles_file() const;
+  /// True when the participant runs with DDS Security (ParticipantOptions::security_dir).
+  bool secure() const;
   /// The underlying Fast DDS participant (for what this wrapper does not cover).
   eprosima::fastdds::dds::DomainParticipant* native() const;
 

@@ -75,10 +75,13 @@ class ParticipantCore {
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   int domain_id() const { return domain_id_; }
   const std::string& profiles_file() const { return profiles_file_; }
+  /// The DDS Security identity in use ("" without security), for error messages.
+  const std::string& security_identity() const { return security_identity_; }
 
  private:
   int domain_id_ = 0;
   std::string profiles_file_;
+  std::string security_identity_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
