@@ -4,6 +4,7 @@
 #   <prefix>/libexec/retarget/{plant_sim,planner,executor}
 #   <prefix>/share/retarget/config/                      default config (copied from config/)
 #   <prefix>/share/retarget/plot/                        matplotlib scripts of tools/plot/
+#   <prefix>/share/retarget/security/                    retarget-security.sh (`retarget security`)
 #   <prefix>/lib/systemd/system/retarget-<role>.service  one unit per role (packaging/systemd/)
 #
 # Every program finds share/retarget/ relative to its own executable
@@ -17,7 +18,7 @@ set(CMAKE_SKIP_INSTALL_ALL_DEPENDENCY ON)
 # The build tree gets the same share/retarget/ at its top, as links to the source tree, so a
 # program run from build/<dir>/ finds config and scripts exactly as an installed one does.
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/retarget)
-foreach(pair "config=config" "plot=tools/plot")
+foreach(pair "config=config" "plot=tools/plot" "security=tools/security")
   string(REPLACE "=" ";" pair "${pair}")
   list(GET pair 0 link)
   list(GET pair 1 target)
@@ -39,6 +40,8 @@ install(PROGRAMS ${CMAKE_SOURCE_DIR}/tools/plot/plot_telemetry.py ${CMAKE_SOURCE
 install(FILES ${CMAKE_SOURCE_DIR}/README.md ${CMAKE_SOURCE_DIR}/docs/PROTOCOL.md ${CMAKE_SOURCE_DIR}/docs/SETTINGS.md
         DESTINATION ${CMAKE_INSTALL_DOCDIR} OPTIONAL)
 install(FILES ${CMAKE_SOURCE_DIR}/packaging/retarget.default DESTINATION ${CMAKE_INSTALL_DATADIR}/retarget)
+# `retarget security` (DDS Security PKI, issue 12): its OpenSSL script; the templates are in config/security/.
+install(PROGRAMS ${CMAKE_SOURCE_DIR}/tools/security/retarget-security.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/retarget/security)
 
 # systemd units: written at install time, so ExecStart names the prefix actually installed
 # into (/usr in the package, DIR of --prefix DIR otherwise).
@@ -72,7 +75,7 @@ set(CPACK_DEBIAN_PACKAGE_SECTION science)
 # Shared-library dependencies computed by dpkg-shlibdeps (libfastrtps2.9, libyaml-cpp0.7,
 # libnlopt0, libsundials-cvode6, ...), plus what the programs run but do not link.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "python3, python3-numpy, python3-matplotlib")
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "python3, python3-numpy, python3-matplotlib, openssl")
 # `fastdds discovery` (Discovery Server) and faketime are only needed for some setups.
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "fastdds-tools")
 include(CPack)

@@ -15,7 +15,7 @@
 #   retarget-security.sh revoke DIR IDENTITY
 #       revokes IDENTITY's certificate: DIR/identity_crl.pem, which every participant then loads.
 #   Common option: --templates DIR (governance.xml, permissions/<role>.xml; default: the
-#   source tree's config/security).
+#   config/security/ of the installation or of the source tree).
 #
 # Keys are EC P-256 (ECDSA-SHA256, which Fast DDS's PKI-DH supports), written with mode 0600;
 # the CAs' keys go to DIR/ca/ (mode 0700), which no process reads: keep it offline.
@@ -25,7 +25,12 @@ set -euo pipefail
 
 readonly ROLES=(planner executor plant_sim operator)
 SCRIPT_DIR=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
-TEMPLATES="$SCRIPT_DIR/../../config/security"
+# Templates: installed (share/retarget/security/ beside share/retarget/config/) or the source tree.
+if [ -d "$SCRIPT_DIR/../config/security" ]; then
+  TEMPLATES="$SCRIPT_DIR/../config/security"
+else
+  TEMPLATES="$SCRIPT_DIR/../../config/security"
+fi
 
 usage() {
   echo "retarget-security.sh: $*" >&2

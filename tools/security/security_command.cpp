@@ -9,6 +9,7 @@
 #include "security_command.hpp"
 
 #include "exit_codes.hpp"
+#include "retarget/common/install_paths.hpp"
 #include "retarget/dds/security.hpp"
 
 #include <sys/wait.h>
@@ -34,12 +35,20 @@ struct SecurityArgs {
   std::string not_before;
   std::string not_after;
   std::string role;
-  std::string templates = RETARGET_SECURITY_TEMPLATES;
+  // The templates of the default config folder (installed: share/retarget/config/security).
+  std::string templates = config::DefaultConfigDir() + "/security";
 };
 
-// Runs the PKI script with `args`; its exit status follows the CLI's table (0, 2, 3).
+// Runs the PKI script (share/retarget/security/retarget-security.sh, found relative to this
+// executable: installed or in the build tree) with `args`; its exit status follows the CLI's
+// table (0, 2, 3).
 int RunScript(const std::vector<std::string>& script_args) {
-  std::vector<std::string> argv = {"/bin/bash", RETARGET_SECURITY_SCRIPT};
+  const std::string script = config::ShareFile("security/retarget-security.sh");
+  if (!std::filesystem::is_regular_file(script)) {
+    std::cerr << "retarget security: the PKI script '" << script << "' is missing (a broken installation?)\n";
+    return kExitEnvironment;
+  }
+  std::vector<std::string> argv = {"/bin/bash", script};
   argv.insert(argv.end(), script_args.begin(), script_args.end());
   std::vector<char*> raw;
   for (auto& a : argv) raw.push_back(a.data());
