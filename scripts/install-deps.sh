@@ -10,6 +10,7 @@ packages=(
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-numpy python3-matplotlib
+  iproute2 nftables faketime dpkg-dev binutils
   openssl
   clang libclang-rt-14-dev
 )

@@ -20,6 +20,7 @@ add_subdirectory(end_to_end)
 # ---- end of the integration-test list ----
 add_subdirectory(install)
 add_subdirectory(discovery)
+add_subdirectory(netns)
 
 # libFuzzer harnesses (RETARGET_FUZZ=ON) and the replay of their corpus (every build).
 add_subdirectory(fuzz)
