@@ -17,6 +17,7 @@ endif()
 # ---- End-to-end integration tests (issue 4): add one add_subdirectory() line per folder ----
 # Each folder calls include(RetargetTesting) and retarget_add_integration_test(...).
 add_subdirectory(end_to_end)
+add_subdirectory(security)
 # ---- end of the integration-test list ----
 add_subdirectory(install)
 add_subdirectory(discovery)
