@@ -26,7 +26,11 @@ struct CliResult {
 
 CliResult Retarget(std::vector<std::string> args, std::chrono::seconds timeout = std::chrono::seconds(60)) {
   args.insert(args.begin(), RETARGET_PROCESS_RETARGET);
-  ChildProcess p(args);
+  // The processes `up` starts keep their journals here, not in the user's state folder.
+  static const std::string state_dir = retarget::test::MakeTempDir("retarget-cli-state");
+  retarget::test::ChildProcessOptions options;
+  options.environment = {{"RETARGET_STATE_DIR", state_dir}};
+  ChildProcess p(args, options);
   CliResult run;
   const auto status = p.WaitForExit(timeout);
   const retarget::test::ExitStatus final_status = status ? *status : p.Stop();
