@@ -120,7 +120,7 @@ struct ExecutorOptions {
   /// re-plans more often (each costs one solve and a lead time); larger ends less accurately.
   double drift_angle_tolerance_rad = 1e-3;
   /// Re-plan when a measured joint rate strays this far from the prediction, rad/time.
-  double drift_rate_tolerance = 1e-3;
+  double drift_rate_tolerance = 1e-2;
   /// Re-plans allowed per operator request before the request is aborted.
   int max_replans = 8;
   /// Completed when |pointing error| and both joint rates are below these after the last torque.
@@ -131,7 +131,7 @@ struct ExecutorOptions {
   double settle_time = 0.05;
   /// Wall seconds without telemetry from an executing vehicle before aborting. Set to about
   /// three telemetry periods: shorter aborts on jitter, longer leaves a dead plant unnoticed.
-  double telemetry_timeout_s = 0.1;
+  double telemetry_timeout_s = 0.125;
   /// Wall seconds to wait for a re-plan before aborting.
   double replan_timeout_s = 5.0;
   /// Wall seconds a schedule may wait for the vehicle's first telemetry (a plant that has
