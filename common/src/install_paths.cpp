@@ -31,7 +31,14 @@ std::string ShareDir() {
 
 std::string ShareFile(const std::string& relative) {
   const std::string share = ShareDir();
-  if (!share.empty()) return (fs::path(share) / relative).string();
+  if (!share.empty()) {
+    // Links resolved (the build tree's share/retarget/config is a link to the source tree's
+    // config/), so every program names the same file the same way.
+    const fs::path found = fs::path(share) / relative;
+    std::error_code error;
+    const fs::path canonical = fs::canonical(found, error);
+    return error ? found.string() : canonical.string();
+  }
   const std::string exe_dir = ExecutableDir();
   return ((exe_dir.empty() ? fs::path(".") : fs::path(exe_dir)) / ".." / "share" / "retarget" / relative)
       .lexically_normal()

@@ -30,8 +30,9 @@ std::string ShareDir();
 /// of a missing file names where it was looked for.
 std::string DefaultConfigDir();
 
-/// A file of the share folder, e.g. ShareFile("plot/plot_telemetry.py"); as DefaultConfigDir()
-/// when there is none.
+/// A file of the share folder, e.g. ShareFile("plot/plot_telemetry.py"), symbolic links
+/// resolved when it exists (in a build tree: the source tree's file); as DefaultConfigDir()
+/// when there is no share folder.
 std::string ShareFile(const std::string& relative);
 
 /// The first of `relative_candidates` (each relative to the executable's folder) that is an
