@@ -36,3 +36,19 @@ target_compile_definitions(retarget_bench_soak PRIVATE
   RETARGET_PROCESS_EXECUTOR="$<TARGET_FILE:executor>"
   RETARGET_PROCESS_PLANT_SIM="$<TARGET_FILE:plant_sim>")
 add_dependencies(retarget_bench_soak planner executor plant_sim)
+
+# retarget_bench_security (program, issue 12): DDS Security off and on in the same run:
+# request -> schedule minus solve time, command -> telemetry (20 Hz and 1000 Hz), the plant's
+# throughput with 100 vehicles, the shipped rate with 100 vehicles and three subscribers (late
+# samples, share received), start -> matched; ratios on/off. Makes its PKI with `retarget
+# security init` in a temp folder; --governance FILE compares another governance.
+#   Run:  <build>/tests/bench/retarget_bench_security [--requests 100] [--commands 100] [--rounds 2]
+add_executable(retarget_bench_security security_bench.cpp)
+target_link_libraries(retarget_bench_security PRIVATE
+  retarget_dds_roundtrip retarget_test_support retarget_dds CLI11::CLI11)  # LatencyStats, Summarize
+target_compile_definitions(retarget_bench_security PRIVATE
+  RETARGET_TEST_CONFIG_DIR="${RETARGET_CONFIG_DIR}"
+  RETARGET_PROCESS_RETARGET="$<TARGET_FILE:retarget>"
+  RETARGET_PROCESS_PLANNER="$<TARGET_FILE:planner>"
+  RETARGET_PROCESS_PLANT_SIM="$<TARGET_FILE:plant_sim>")
+add_dependencies(retarget_bench_security retarget planner plant_sim)
