@@ -38,6 +38,7 @@ install(DIRECTORY ${CMAKE_SOURCE_DIR}/config/ DESTINATION ${CMAKE_INSTALL_DATADI
 install(PROGRAMS ${CMAKE_SOURCE_DIR}/tools/plot/plot_telemetry.py ${CMAKE_SOURCE_DIR}/tools/plot/paper_figures.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/retarget/plot)
 install(FILES ${CMAKE_SOURCE_DIR}/README.md ${CMAKE_SOURCE_DIR}/docs/PROTOCOL.md ${CMAKE_SOURCE_DIR}/docs/SETTINGS.md
+        ${CMAKE_SOURCE_DIR}/docs/SECURITY.md
         DESTINATION ${CMAKE_INSTALL_DOCDIR} OPTIONAL)
 install(FILES ${CMAKE_SOURCE_DIR}/packaging/retarget.default DESTINATION ${CMAKE_INSTALL_DATADIR}/retarget)
 # `retarget security` (DDS Security PKI, issue 12): its OpenSSL script; the templates are in config/security/.

@@ -228,10 +228,10 @@ struct Environment {
       if (!client->WaitTelemetry(vehicle, -1.0, 30s)) throw std::runtime_error(std::string("no telemetry of ") + vehicle + "\n" + Describe());
     }
     // Every pair of processes must have authenticated before the tests start. Fast DDS 2.9.1
-    // resends a lost handshake message after 0.5 s, then doubles the wait each time (fixed in
-    // 2.9.2), so under load one pair (e.g. executor-plant) can take several seconds after
-    // "ready". A warm-up retarget on sc-c shows the whole chain works; it is retried while it
-    // ends for lack of a connection (never more than 60 s).
+    // sends handshake messages best-effort and resends a lost one after 0.5 s (each later step
+    // after twice the previous step's period), so under load one pair (seen: executor-plant)
+    // can take more than 5 s after "ready". A warm-up retarget on sc-c shows the whole chain
+    // works; it is retried while it ends for lack of a connection (never more than 60 s).
     const auto give_up = std::chrono::steady_clock::now() + 60s;
     for (std::uint64_t id = 1;; ++id) {
       client->Send("sc-c", 10.0 * static_cast<double>(id), id);
