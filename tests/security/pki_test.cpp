@@ -249,6 +249,8 @@ TEST_F(Pki, EachProcessAndTheCliRefuseABrokenFolderNamingTheFile) {
                                          "--security", dir, "--vehicle", "sc-c", "--psi-deg", "10"});
   EXPECT_EQ(request.code(), 3) << request.describe;
   EXPECT_NE(request.err.find(dir + "/operator/key.pem"), std::string::npos) << request.describe;
+  std::error_code ignored;
+  fs::remove_all(state, ignored);
 }
 
 // Defence in depth: Fast DDS itself refuses the same files when given them directly (our check

@@ -254,7 +254,9 @@ struct Environment {
     }
     client.reset();
     std::error_code ignored;
-    fs::remove_all(root, ignored);
+    for (const std::string* dir : {&root, &config, &state}) {
+      if (!dir->empty()) fs::remove_all(*dir, ignored);
+    }
   }
 
   static std::string WithoutCommandWriteAccessControl(const std::string& governance) {
