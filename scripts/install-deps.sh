@@ -10,8 +10,8 @@ packages=(
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-numpy python3-matplotlib
-  iproute2 nftables faketime dpkg-dev binutils
   openssl
+  iproute2 nftables faketime dpkg-dev binutils
   clang libclang-rt-14-dev
 )
 

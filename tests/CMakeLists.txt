@@ -18,10 +18,10 @@ endif()
 # Each folder calls include(RetargetTesting) and retarget_add_integration_test(...).
 add_subdirectory(end_to_end)
 add_subdirectory(security)
-# ---- end of the integration-test list ----
 add_subdirectory(install)
 add_subdirectory(discovery)
 add_subdirectory(netns)
+# ---- end of the integration-test list ----
 
 # libFuzzer harnesses (RETARGET_FUZZ=ON) and the replay of their corpus (every build).
 add_subdirectory(fuzz)
