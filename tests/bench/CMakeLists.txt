@@ -15,14 +15,15 @@ target_link_libraries(retarget_bench_dds_roundtrip PRIVATE
 
 # retarget_bench_e2e_latency (program): the latency a user sees (issue 4) beside the bare
 # DDS round trip, in one run. Starts planner and plant_sim as children.
-#   Run:  <build>/tests/bench/retarget_bench_e2e_latency [--requests 200] [--commands 200]
+#   Run:  <build>/tests/bench/retarget_bench_e2e_latency [--requests 200] [--commands 200] [--kills 15]
 add_executable(retarget_bench_e2e_latency e2e_latency_bench.cpp)
 target_link_libraries(retarget_bench_e2e_latency PRIVATE
   retarget_dds_roundtrip retarget_test_support retarget_dds CLI11::CLI11)
 target_compile_definitions(retarget_bench_e2e_latency PRIVATE
   RETARGET_PROCESS_PLANNER="$<TARGET_FILE:planner>"
+  RETARGET_PROCESS_EXECUTOR="$<TARGET_FILE:executor>"
   RETARGET_PROCESS_PLANT_SIM="$<TARGET_FILE:plant_sim>")
-add_dependencies(retarget_bench_e2e_latency planner plant_sim)
+add_dependencies(retarget_bench_e2e_latency planner executor plant_sim)
 
 # retarget_bench_soak (program, issue 7): 1,000 sequential retargets on sc-c and sc-d with
 # plant_sim, planner and executor as children (private config copy, plant sped up), RSS of each
