@@ -10,6 +10,10 @@ drift:
   rate_tolerance: 1.0e-2
 # Re-plans allowed per request before it is aborted.
 max_replans: 8
+# What an abort does to a vehicle mid-manoeuvre: finish_segments commands nothing, so the
+# plant runs the segments it was last sent to their end (rest near the target, open loop) and
+# then applies zero torque, link up or not; zero_torque sends a hold (the vehicle coasts).
+abort_action: finish_segments
 # Completed when, after the last torque, the pointing error and both joint rates are below
 # these; re-planned (or aborted) when they are not within settle_time.
 completion:

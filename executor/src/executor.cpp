@@ -537,16 +537,27 @@ Outputs Executor::Continue(VehicleTrack& track, const Schedule& schedule, double
 Outputs Executor::Abort(const std::string& vehicle_id, VehicleTrack& track, const std::string& reason) {
   Outputs out;
   Execution& e = *track.execution;
-  Command hold;
-  hold.vehicle_id = vehicle_id;
-  hold.command_id = track.next_command_id++;
-  hold.request_id = e.request_id;
-  hold.target = e.target;
-  hold.hold = true;
-  out.commands.push_back(hold);
-  e.command_id = hold.command_id;
-  out.statuses.push_back(
-      Finish(vehicle_id, track, MakeStatus(vehicle_id, e, RequestState::kAborted, reason + "; zero torque commanded")));
+  std::string outcome;
+  if (e.command_id == 0) {
+    outcome = "; no torque had been commanded";
+  } else if (options_.abort_action == ExecutorOptions::AbortAction::kZeroTorque) {
+    Command hold;
+    hold.vehicle_id = vehicle_id;
+    hold.command_id = track.next_command_id++;
+    hold.request_id = e.request_id;
+    hold.target = e.target;
+    hold.hold = true;
+    out.commands.push_back(hold);
+    e.command_id = hold.command_id;
+    outcome = "; zero torque commanded";
+  } else if (e.segments.empty()) {
+    outcome = "; the vehicle stays under zero torque (its last command was a hold)";
+  } else {
+    outcome = "; the plant finishes the " + std::to_string(e.segments.size()) +
+              " time-tagged segments of command " + std::to_string(e.command_id) + " (to sim time " +
+              Fmt(e.command_end_time) + "), then applies zero torque";
+  }
+  out.statuses.push_back(Finish(vehicle_id, track, MakeStatus(vehicle_id, e, RequestState::kAborted, reason + outcome)));
   return out;
 }
 

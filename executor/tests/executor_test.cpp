@@ -128,8 +128,10 @@ TEST(Executor, ModelMismatchTriggersBoundedReplansThenAborts) {
   EXPECT_EQ(aborted.statuses[0].state, RequestState::kAborted);
   EXPECT_NE(aborted.statuses[0].reason.find("re-plan limit reached (2)"), std::string::npos)
       << aborted.statuses[0].reason;
-  ASSERT_EQ(aborted.commands.size(), 1u);
-  EXPECT_TRUE(aborted.commands[0].hold);  // zero torque on abort
+  // The default abort commands nothing: the plant finishes the segments it has.
+  EXPECT_TRUE(aborted.commands.empty());
+  EXPECT_NE(aborted.statuses[0].reason.find("time-tagged segments of command"), std::string::npos)
+      << aborted.statuses[0].reason;
 }
 
 TEST(Executor, ReplanFromMeasuredStateIsExecutedAtItsStartTime) {
@@ -192,20 +194,60 @@ TEST(Executor, FailedReplansAreRetriedWithinTheBudget) {
   EXPECT_NE(last.statuses[0].reason.find("re-plan limit reached (2)"), std::string::npos) << last.statuses[0].reason;
 }
 
-TEST(Executor, TelemetryLossAbortsWithHold) {
+// Telemetry lost mid-manoeuvre: by default nothing is commanded (a hold sent over a link that
+// may be down would arrive late and stop the torque mid-manoeuvre, leaving the vehicle coasting);
+// the plant runs the segments it has to their end. With abort_action zero_torque, a hold.
+TEST(Executor, TelemetryLossAbortsAndLeavesThePlantItsSegments) {
+  for (const auto action : {ExecutorOptions::AbortAction::kFinishSegments, ExecutorOptions::AbortAction::kZeroTorque}) {
+    ExecutorOptions o = Options();
+    o.abort_action = action;
+    Executor ex({{"sc-a", ModelA()}}, o);
+    FakePlant plant;
+    ex.OnTelemetry(plant.Step(0.01), 0.0);
+    const Outputs started = ex.OnSchedule(BangBangA(3, 1.0), 0.0);
+    ASSERT_EQ(started.commands.size(), 1u);
+    const Command& sent = started.commands[0];
+    ex.OnTelemetry(plant.Step(0.01), 0.01);
+    EXPECT_TRUE(ex.Tick(0.035).statuses.empty());  // 25 ms silent: within the 30 ms limit
+    Outputs out = ex.Tick(0.045);
+    ASSERT_EQ(out.statuses.size(), 1u);
+    EXPECT_EQ(out.statuses[0].state, RequestState::kAborted);
+    const std::string& reason = out.statuses[0].reason;
+    EXPECT_NE(reason.find("telemetry lost"), std::string::npos) << reason;
+    if (action == ExecutorOptions::AbortAction::kFinishSegments) {
+      EXPECT_TRUE(out.commands.empty());
+      const std::string expected = "the plant finishes the " + std::to_string(sent.segments.size()) +
+                                   " time-tagged segments of command " + std::to_string(sent.command_id);
+      EXPECT_NE(reason.find(expected), std::string::npos) << reason;
+    } else {
+      ASSERT_EQ(out.commands.size(), 1u);
+      EXPECT_TRUE(out.commands[0].hold);
+      EXPECT_GT(out.commands[0].command_id, sent.command_id);
+      EXPECT_NE(reason.find("zero torque commanded"), std::string::npos) << reason;
+    }
+    EXPECT_TRUE(ex.Tick(1.0).statuses.empty());  // reported once
+  }
+}
+
+// Open loop after the abort: a plant that gets whatever the abort commands ends at rest on
+// the target (with zero_torque it would coast at the shoulder's mid-manoeuvre rate).
+TEST(Executor, AVehicleAbortedMidManoeuvreEndsAtRestOnTheTarget) {
   Executor ex({{"sc-a", ModelA()}}, Options());
   FakePlant plant;
   ex.OnTelemetry(plant.Step(0.01), 0.0);
-  ex.OnSchedule(BangBangA(3, 1.0), 0.0);
-  ex.OnTelemetry(plant.Step(0.01), 0.01);
-  EXPECT_TRUE(ex.Tick(0.035).statuses.empty());  // 25 ms silent: within the 30 ms limit
-  Outputs out = ex.Tick(0.045);
-  ASSERT_EQ(out.statuses.size(), 1u);
-  EXPECT_EQ(out.statuses[0].state, RequestState::kAborted);
-  EXPECT_NE(out.statuses[0].reason.find("telemetry lost"), std::string::npos);
-  ASSERT_EQ(out.commands.size(), 1u);
-  EXPECT_TRUE(out.commands[0].hold);
-  EXPECT_TRUE(ex.Tick(1.0).statuses.empty());  // reported once
+  const Outputs started = ex.OnSchedule(BangBangA(4, 1.0), 0.0);
+  ASSERT_EQ(started.commands.size(), 1u);
+  plant.Apply(started.commands[0]);
+  for (int i = 0; i < 50; ++i) ex.OnTelemetry(plant.Step(0.01), 0.01);  // half a time unit in
+  const Outputs aborted = ex.Tick(1.0);  // then telemetry is lost
+  ASSERT_EQ(aborted.statuses.size(), 1u);
+  EXPECT_EQ(aborted.statuses[0].state, RequestState::kAborted);
+  for (const Command& c : aborted.commands) plant.Apply(c);
+  TelemetrySample last;
+  for (int i = 0; i < 400; ++i) last = plant.Step(0.01);
+  EXPECT_NEAR(last.state(1), 0.0, 1e-3);
+  EXPECT_NEAR(last.state(3), 0.0, 1e-3);
+  EXPECT_LT(std::abs(core::PointingError(core::Target{1.0, 100.0}, last.state)), 1e-3);
 }
 
 TEST(Executor, PlantRefusalAndNoTelemetryAbortWithReasons) {

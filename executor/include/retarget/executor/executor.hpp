@@ -123,6 +123,13 @@ struct ExecutorOptions {
   double drift_rate_tolerance = 1e-2;
   /// Re-plans allowed per operator request before the request is aborted.
   int max_replans = 8;
+  /// What an abort does to a vehicle mid-manoeuvre. kFinishSegments (the default) commands
+  /// nothing: the plant runs the time-tagged segments it was last sent to their end, which
+  /// brings the vehicle to rest near the target open loop, and then applies zero torque by
+  /// itself, so the state it ends in does not depend on a link that may be down. kZeroTorque
+  /// sends a hold: the torque stops at once and the vehicle coasts at the rates it has.
+  enum class AbortAction { kFinishSegments, kZeroTorque };
+  AbortAction abort_action = AbortAction::kFinishSegments;
   /// Completed when |pointing error| and both joint rates are below these after the last torque.
   double completion_pointing_tolerance_rad = 1e-4;
   double completion_rate_tolerance = 1e-4;
