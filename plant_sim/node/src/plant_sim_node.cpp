@@ -124,7 +124,6 @@ PlantSimNode::PlantSimNode(dds::Participant& participant, const config::Fleet& f
     : settings_(settings),
       plant_(BuildPlant(fleet, settings)),
       commands_(participant, CommandReaderOptions()),
-      telemetry_(participant, TelemetryWriterOptions(settings)),
       status_(participant) {
   if (!(settings.telemetry_rate_hz > 0.0 && std::isfinite(settings.telemetry_rate_hz))) {
     throw std::invalid_argument("plant_sim: telemetry rate must be finite and > 0");
@@ -132,6 +131,9 @@ PlantSimNode::PlantSimNode(dds::Participant& participant, const config::Fleet& f
   if (!(settings.real_time_factor > 0.0 && std::isfinite(settings.real_time_factor))) {
     throw std::invalid_argument("plant_sim: real-time factor must be finite and > 0");
   }
+  const dds::WriterOptions telemetry_options = TelemetryWriterOptions(settings);
+  telemetry_.reserve(plant_.size());
+  for (std::size_t i = 0; i < plant_.size(); ++i) telemetry_.emplace_back(participant, telemetry_options);
 }
 
 PlantSimNode::~PlantSimNode() { Stop(); }
@@ -244,7 +246,7 @@ void PlantSimNode::AdvanceAndPublish(double time) {
   const double stamp = dds::WallClockSeconds();
   for (std::size_t i = 0; i < plant_.size(); ++i) {
     if (plant_.faulted(i)) continue;
-    if (telemetry_.Write(ToMessage(plant_.Sample(i), stamp))) ++telemetry_samples_;
+    if (telemetry_[i].Write(ToMessage(plant_.Sample(i), stamp))) ++telemetry_samples_;
   }
   sim_time_ = time;
 }

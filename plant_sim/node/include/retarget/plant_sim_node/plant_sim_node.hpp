@@ -6,7 +6,8 @@
 //         so the newest command of a previous run (which the writer keeps for durable
 //         readers) is in another time base and must never be executed.
 // Writes: retarget/telemetry (Telemetry of every vehicle at each sample time, a fixed rate in
-//         simulation time), retarget/status (RetargetStatus, source "plant_sim"): REJECTED
+//         simulation time, one writer per vehicle: see telemetry_),
+//         retarget/status (RetargetStatus, source "plant_sim"): REJECTED
 //         with the reason for every refused command (unknown vehicle, torque beyond the
 //         limit, NaN, overlapping or non-increasing segments, start already past, ...),
 //         EXECUTING for every accepted command or hold, ABORTED when a vehicle's
@@ -29,6 +30,7 @@
 #include <functional>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace retarget::plant_sim_node {
 
@@ -50,10 +52,11 @@ struct NodeCounters {
   std::uint64_t vehicle_faults = 0;     ///< vehicles whose integration failed
 };
 
-/// The plant_sim node: one PlantSimulation, one command reader, telemetry and status writers.
+/// The plant_sim node: one PlantSimulation, one command reader, a telemetry writer per vehicle
+/// and a status writer.
 class PlantSimNode {
  public:
-  /// Builds every vehicle of `fleet` at its initial state and the DDS entities. The
+  /// Builds every vehicle of `fleet` at its initial state and the DDS entities. Each
   /// telemetry writer offers a deadline of 1.5 telemetry periods in wall time, at most the
   /// 0.25 s the telemetry_reader profile requests (else no reader would match; a warning is
   /// printed when telemetry is that slow); the profile's when running as fast as possible. Throws std::invalid_argument for a bad
@@ -104,7 +107,13 @@ class PlantSimNode {
   std::atomic<double> sim_time_{0.0};
 
   dds::Reader<msg::TorqueCommand> commands_;
-  dds::Writer<msg::Telemetry> telemetry_;
+  // One telemetry writer per vehicle (index as in plant_). A best-effort reader drops a sample
+  // whose sequence number is below the last it received from the same writer, so with one
+  // writer for the fleet a link that reorders datagrams (jitter) loses every vehicle's samples
+  // overtaken by another vehicle's of the same instant (seen: 1 in 5 delivered, gaps of 0.8 s,
+  // the executor's watchdog aborting). Per vehicle, only an older sample of the same vehicle is
+  // dropped, which is what KEEP_LAST 1 wants anyway (samples of one vehicle are a period apart).
+  std::vector<dds::Writer<msg::Telemetry>> telemetry_;
   dds::Writer<msg::RetargetStatus> status_;
 
   std::atomic<std::uint64_t> telemetry_samples_{0};
