@@ -53,3 +53,19 @@ target_compile_definitions(retarget_bench_security PRIVATE
   RETARGET_PROCESS_PLANNER="$<TARGET_FILE:planner>"
   RETARGET_PROCESS_PLANT_SIM="$<TARGET_FILE:plant_sim>")
 add_dependencies(retarget_bench_security retarget planner plant_sim)
+
+# retarget_bench_netns_latency (program, issue 11): request -> completed over the namespace
+# network of netns.multihost (retarget_netns_lab), unimpaired and with 10 % loss per host and
+# 20 ms +- 5 ms delay on every link (tc netem, or retarget_netns_delay_hub), beside the bare DDS
+# round trip between two of its hosts, alternating in rounds. Needs root (else prints why, exit 0).
+#   Run:  <build>/tests/bench/retarget_bench_netns_latency [--requests 8] [--rounds 2] [--plant-sim PATH]
+add_executable(retarget_bench_netns_latency netns_latency_bench.cpp)
+target_link_libraries(retarget_bench_netns_latency PRIVATE
+  retarget_dds_roundtrip retarget_netns_lab retarget_test_support retarget_dds CLI11::CLI11)
+target_compile_definitions(retarget_bench_netns_latency PRIVATE
+  RETARGET_TEST_CONFIG_DIR="${RETARGET_CONFIG_DIR}"
+  RETARGET_PROCESS_PLANNER="$<TARGET_FILE:planner>"
+  RETARGET_PROCESS_EXECUTOR="$<TARGET_FILE:executor>"
+  RETARGET_PROCESS_PLANT_SIM="$<TARGET_FILE:plant_sim>"
+  RETARGET_PROCESS_DELAY_HUB="$<TARGET_FILE:retarget_netns_delay_hub>")
+add_dependencies(retarget_bench_netns_latency planner executor plant_sim retarget_netns_delay_hub)

@@ -2,25 +2,28 @@
 // each a Linux network namespace with one veth on a bridge (itself in a fifth namespace), so
 // all their traffic crosses a real (virtual) network: 10.77.0.1 planner, .2 executor, .3
 // plant_sim, .4 operator CLI. Nothing is configured outside the namespaces this test creates
-// and deletes. Cases: nominal retarget of each model; Discovery Server with multicast dropped;
-// 10 % loss on every host (nftables numgen); the plant's link cut for 3 s mid-manoeuvre; the
-// planner's clock +10 min and the executor's -10 min (libfaketime). Needs root and `ip netns`.
+// and deletes (retarget/test/netns_lab.hpp). Cases: nominal retarget of each model; Discovery
+// Server with multicast dropped; 10 % loss on every host (nftables numgen); 10 % loss and a
+// delay of 20 ms +- 5 ms on every link (netem, or the userspace delay hub); the plant's link cut
+// for 3 s mid-manoeuvre; the planner's clock +10 min and the executor's -10 min (libfaketime).
+// Needs root and `ip netns`.
 #include "retarget/test/child_process.hpp"
 #include "retarget/test/domain_id.hpp"
 #include "retarget/test/files.hpp"
+#include "retarget/test/netns_lab.hpp"
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
+#include <iostream>
 #include <map>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -34,99 +37,35 @@ using std::chrono::seconds;
 
 constexpr const char* kFaketimeLibrary = "/usr/lib/x86_64-linux-gnu/faketime/libfaketime.so.1";
 
-// Exit status of a shell command (output discarded unless `keep_output`).
-int Sh(const std::string& command) {
-  const int rc = std::system((command + " >/dev/null 2>&1").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
-struct Host {
-  std::string role;     // pl, ex, ps, op
-  std::string address;  // 10.77.0.x
-};
-const std::vector<Host> kHosts = {{"pl", "10.77.0.1"}, {"ex", "10.77.0.2"}, {"ps", "10.77.0.3"}, {"op", "10.77.0.4"}};
-
-std::string Ns(const std::string& role) { return "rt" + std::to_string(getpid() % 100000) + "-" + role; }
+using retarget::test::NetnsLab;
 
 class MultiHost : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    skip_reason_.clear();
-    if (geteuid() != 0) {
-      skip_reason_ = "netns.multihost needs root (network namespaces, veth, nftables): run as root, as CI does";
-      return;
-    }
-    if (Sh("ip netns add " + Ns("br")) != 0) {
-      skip_reason_ = "`ip netns add` is not available here (no iproute2 or no permission to create network "
-                     "namespaces): netns.multihost skipped";
-      return;
-    }
-    created_ = true;
-    const std::string br = "ip -n " + Ns("br") + " ";
-    bool ok = Sh(br + "link add br0 type bridge mcast_snooping 0") == 0 && Sh(br + "link set br0 up") == 0;
-    for (const Host& h : kHosts) {
-      const std::string ns = Ns(h.role);
-      const std::string in = "ip -n " + ns + " ";
-      ok = ok && Sh("ip netns add " + ns) == 0 &&
-           Sh(br + "link add " + h.role + " type veth peer name eth0 netns " + ns) == 0 &&
-           Sh(br + "link set " + h.role + " master br0 up") == 0 &&
-           Sh(in + "addr add " + h.address + "/24 dev eth0") == 0 && Sh(in + "link set eth0 up") == 0 &&
-           Sh(in + "link set lo up") == 0 && Sh(in + "route add 224.0.0.0/4 dev eth0") == 0;
-    }
-    if (!ok) skip_reason_ = "could not build the namespace network (ip link/addr/route failed)";
-    have_nft_ = Sh("command -v nft") == 0;
-    // The namespaces reach each other across the bridge: a TCP connect to a closed port of
-    // 10.77.0.3 is refused at once (exit 1), not left unanswered (timeout: 124).
-    if (ok && Sh("ip netns exec " + Ns("op") + " timeout 3 bash -c '</dev/tcp/10.77.0.3/9'") == 124) {
-      skip_reason_ = "the namespaces do not reach each other over the bridge (10.77.0.3 unanswered)";
-    }
+    lab_ = std::make_unique<NetnsLab>("rt");
+    skip_reason_ = lab_->unavailable().empty() ? "" : "netns.multihost skipped: " + lab_->unavailable();
   }
 
-  static void TearDownTestSuite() {
-    if (!created_) return;
-    for (const Host& h : kHosts) Sh("ip netns del " + Ns(h.role));
-    Sh("ip netns del " + Ns("br"));
-    created_ = false;
-  }
+  static void TearDownTestSuite() { lab_.reset(); }  // deletes the namespaces and all in them
 
   void SetUp() override {
     if (!skip_reason_.empty()) GTEST_SKIP() << skip_reason_;
     domain_ = retarget::test::UniqueDomainId(RETARGET_TEST_NAME);
     home_ = retarget::test::MakeTempDir("retarget-netns-");
-    // The shipped config with telemetry_timeout_s 0.6 s instead of 0.125 s (2.5 telemetry
-    // periods): that aborts a manoeuvre on two telemetry samples lost in a row, which 10 % loss
-    // makes likely (seen: 2 of 4 aborted), and so does a 0.19 s gap of a plant starved of CPU
-    // on this shared 2-core machine (seen once in the unimpaired case).
-    config_ = home_ + "/config";
-    std::filesystem::copy(RETARGET_TEST_CONFIG_DIR, config_, std::filesystem::copy_options::recursive);
-    const std::string executor_yaml = config_ + "/executor.yaml";
-    std::string text = retarget::test::ReadFile(executor_yaml);
-    const std::size_t key = text.find("telemetry_timeout_s: 0.125");
-    ASSERT_NE(key, std::string::npos) << executor_yaml;
-    text.replace(key, std::string("telemetry_timeout_s: 0.125").size(), "telemetry_timeout_s: 0.6");
-    std::ofstream(executor_yaml) << text;
+    config_ = retarget::test::MakeLabConfig(RETARGET_TEST_CONFIG_DIR, home_);  // telemetry_timeout_s 0.6
   }
 
   void TearDown() override {
     processes_.clear();  // stops each by pid (SIGTERM, then SIGKILL) and reaps
-    if (have_nft_) {
-      for (const Host& h : kHosts) Nft(h.role, "delete table inet rtlab"), Nft(h.role, "delete table inet rtcut");
-    }
+    if (lab_) lab_->Heal();  // the delay hub (by pid), netem qdiscs, nftables tables
     if (!HasFailure() && !home_.empty()) std::filesystem::remove_all(home_);
   }
 
-  static int Nft(const std::string& role, const std::string& command) {
-    return Sh("ip netns exec " + Ns(role) + " nft '" + command + "'");
-  }
-  // A table `name` with an input and an output chain in `role`'s namespace, then `rules`
-  // (each "in ..." or "out ...").
+  static int Nft(const std::string& role, const std::string& command) { return lab_->Nft(role, command); }
   static bool NftTable(const std::string& role, const std::string& name, const std::vector<std::string>& rules) {
-    bool ok = Nft(role, "add table inet " + name) == 0 &&
-              Nft(role, "add chain inet " + name + " in { type filter hook input priority 0 ; policy accept ; }") == 0 &&
-              Nft(role, "add chain inet " + name + " out { type filter hook output priority 0 ; policy accept ; }") == 0;
-    for (const std::string& rule : rules) ok = ok && Nft(role, "add rule inet " + name + " " + rule) == 0;
-    return ok;
+    return lab_->NftTable(role, name, rules);
   }
+  static bool HaveNft() { return lab_->have_nft(); }
 
   ChildProcessOptions Options(const std::string& name, std::vector<std::pair<std::string, std::string>> env = {}) {
     ChildProcessOptions options;
@@ -137,9 +76,7 @@ class MultiHost : public ::testing::Test {
   }
 
   std::vector<std::string> InNs(const std::string& role, std::vector<std::string> argv) {
-    std::vector<std::string> full = {"ip", "netns", "exec", Ns(role)};
-    full.insert(full.end(), argv.begin(), argv.end());
-    return full;
+    return lab_->InNs(role, std::move(argv));
   }
 
   // The three processes, each in its namespace, each bounded by --duration.
@@ -189,6 +126,45 @@ class MultiHost : public ::testing::Test {
     return {status && status->exited ? status->exit_code : -1, cli.ReadStdout(), cli.Describe()};
   }
 
+  // One request per model, all four at once (each CLI its own process on the operator's host).
+  void ExpectEachModelCompletesConcurrently() {
+    std::vector<std::pair<std::string, std::unique_ptr<ChildProcess>>> clis;
+    for (const char* vehicle : {"sc-a", "sc-b", "sc-c", "sc-d"}) {
+      clis.emplace_back(vehicle, std::make_unique<ChildProcess>(RequestArgv(vehicle, "40"),
+                                                                Options(std::string("request-") + vehicle)));
+    }
+    const auto until = std::chrono::steady_clock::now() + seconds(60);
+    for (auto& [vehicle, cli] : clis) {
+      const auto left = std::chrono::duration_cast<milliseconds>(until - std::chrono::steady_clock::now());
+      const auto status = cli->WaitForExit(std::max(left, milliseconds(0)));
+      EXPECT_TRUE(status && status->exited && status->exit_code == 0)
+          << vehicle << " did not complete:\n" << cli->Describe() << Describe();
+    }
+  }
+
+  // What the operator's host receives of each vehicle's telemetry in `window` (retarget echo).
+  std::vector<retarget::test::TelemetryShare> TelemetryShares(seconds window) {
+    ChildProcess echo(InNs("op", {RETARGET_PROCESS_RETARGET, "echo", "telemetry", "--domain-id",
+                                  std::to_string(domain_), "--duration", std::to_string(window.count()), "--json"}),
+                      Options("echo-telemetry"));
+    const auto status = echo.WaitForExit(window + seconds(20));
+    EXPECT_TRUE(status && status->Succeeded()) << echo.Describe();
+    std::map<std::string, std::vector<double>> sim_times;
+    std::istringstream lines(echo.ReadStdout());
+    for (std::string line; std::getline(lines, line);) {
+      if (line.empty()) continue;
+      const nlohmann::json sample = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
+      if (sample.is_object() && sample.contains("vehicle") && sample.contains("sim_time")) {
+        sim_times[sample["vehicle"].get<std::string>()].push_back(sample["sim_time"].get<double>());
+      }
+    }
+    // The plant's sample period: 1 / telemetry.rate_hz of plant_sim.yaml (20 in the shipped file).
+    const std::string plant_yaml = retarget::test::ReadFile(config_ + "/plant_sim.yaml");
+    const std::size_t key = plant_yaml.find("rate_hz:");
+    const double rate_hz = key == std::string::npos ? 20.0 : std::stod(plant_yaml.substr(key + 8));
+    return retarget::test::TelemetrySharesOf(sim_times, 1.0 / rate_hz);
+  }
+
   void ExpectEachModelCompletes(const std::vector<std::string>& extra = {}) {
     for (const char* vehicle : {"sc-a", "sc-b", "sc-c", "sc-d"}) {
       const Outcome o = Request(vehicle, "40", extra);
@@ -196,9 +172,8 @@ class MultiHost : public ::testing::Test {
     }
   }
 
+  static inline std::unique_ptr<NetnsLab> lab_;
   static inline std::string skip_reason_;
-  static inline bool created_ = false;
-  static inline bool have_nft_ = false;
   int domain_ = 0;
   std::string home_;
   std::string config_;
@@ -212,9 +187,9 @@ TEST_F(MultiHost, NominalRetargetOfEachModel) {
 }
 
 TEST_F(MultiHost, DiscoveryServerWithMulticastDropped) {
-  if (!have_nft_) GTEST_SKIP() << "nft (nftables) not installed: cannot drop multicast";
+  if (!HaveNft()) GTEST_SKIP() << "nft (nftables) not installed: cannot drop multicast";
   if (std::string(RETARGET_FAST_DISCOVERY_SERVER).empty()) GTEST_SKIP() << "fast-discovery-server (fastdds-tools) not installed";
-  for (const Host& h : kHosts) {
+  for (const auto& h : NetnsLab::Hosts()) {
     ASSERT_TRUE(NftTable(h.role, "rtlab", {"out ip daddr 224.0.0.0/4 drop", "in ip daddr 224.0.0.0/4 drop"}));
   }
   processes_.push_back(std::make_unique<ChildProcess>(
@@ -230,18 +205,64 @@ TEST_F(MultiHost, DiscoveryServerWithMulticastDropped) {
 }
 
 TEST_F(MultiHost, TenPercentLossOnEveryHost) {
-  if (!have_nft_) GTEST_SKIP() << "nft (nftables) not installed: cannot drop packets";
-  for (const Host& h : kHosts) {
-    // Only the lab network: each host drops 10 % of what it sends onto it.
-    ASSERT_TRUE(NftTable(h.role, "rtlab", {"out oifname \"eth0\" numgen random mod 10 == 0 drop"}));
-  }
+  if (!HaveNft()) GTEST_SKIP() << "nft (nftables) not installed: cannot drop packets";
+  ASSERT_TRUE(lab_->DropOnEveryHost(10));
   StartSystem();
   if (HasFatalFailure()) return;
   ExpectEachModelCompletes();
 }
 
+// Loss and delay on every link: each host drops 10 % of what it sends (nftables numgen) and
+// every frame is delayed 20 ms +- 5 ms, drawn uniformly per frame, so frames reorder: tc netem
+// on each host's eth0 where the kernel has sch_netem, else the userspace hub
+// (retarget_netns_delay_hub, tests/netns/delay_hub.cpp) switching the bridge's ports. For a
+// harsher trial: RETARGET_NETNS_DELAY_MS, RETARGET_NETNS_JITTER_MS, RETARGET_NETNS_LOSS_PERCENT;
+// RETARGET_NETNS_DELAY_WITH=hub|netem|auto.
+//
+// What it caught: with the plant's single telemetry writer for every vehicle, a reordered sample
+// is older (by that writer's sequence number) than one already received from another vehicle and
+// Fast DDS drops it (best effort); only ~1/4 of each vehicle's samples arrived, with gaps up to
+// 0.8 s, and the executor's telemetry watchdog aborted the manoeuvres. The plant now has one
+// writer per vehicle (plant_sim_node.hpp); the share is checked first, then the requests.
+TEST_F(MultiHost, LossTenPercentAndDelay20msPlusMinus5msOnEveryLink) {
+  if (!HaveNft()) GTEST_SKIP() << "nft (nftables) not installed: cannot drop packets";
+  auto setting = [](const char* name, double fallback) {
+    const char* value = std::getenv(name);
+    return value != nullptr && *value != '\0' ? std::stod(value) : fallback;
+  };
+  retarget::test::DelayOptions delay;
+  delay.delay_ms = setting("RETARGET_NETNS_DELAY_MS", 20.0);
+  delay.jitter_ms = setting("RETARGET_NETNS_JITTER_MS", 5.0);
+  const int loss_percent = static_cast<int>(setting("RETARGET_NETNS_LOSS_PERCENT", 10.0));
+  if (const char* with = std::getenv("RETARGET_NETNS_DELAY_WITH"); with != nullptr && *with != '\0') delay.with = with;
+  delay.hub_binary = RETARGET_PROCESS_RETARGET_NETNS_DELAY_HUB;
+  if (loss_percent > 0) {
+    ASSERT_TRUE(lab_->DropOnEveryHost(loss_percent));
+  }
+  const std::string failed = lab_->ImposeDelay(delay);
+  ASSERT_EQ(failed, "");
+  std::cout << "impairment: loss " << loss_percent << " % per host, delay " << delay.delay_ms << " ms +- "
+            << delay.jitter_ms << " ms by " << lab_->delay_mechanism() << std::endl;
+  StartSystem();
+  if (HasFatalFailure()) return;
+  // The plant's telemetry reaches another host at the rate the loss leaves (about 90 %): a
+  // sample is lost only by the loss, not because another vehicle's sample overtook it.
+  const auto shares = TelemetryShares(seconds(4));
+  std::cout << "telemetry received on the operator's host: " << retarget::test::Describe(shares) << std::endl;
+  EXPECT_EQ(shares.size(), 4u) << retarget::test::Describe(shares);
+  for (const auto& share : shares) {
+    EXPECT_GE(share.share(), 0.75) << share.vehicle << ": " << retarget::test::Describe(shares);
+  }
+  ExpectEachModelCompletesConcurrently();
+  const ChildProcess* hub = lab_->hub();
+  const std::string hub_output = hub != nullptr ? hub->Describe() : "";
+  const std::string counters = lab_->LiftDelay();
+  if (!counters.empty()) std::cout << counters << std::endl;
+  if (HasFailure()) std::cout << hub_output << std::endl;
+}
+
 TEST_F(MultiHost, PlantLinkCutForThreeSecondsMidManoeuvre) {
-  if (!have_nft_) GTEST_SKIP() << "nft (nftables) not installed: cannot cut the link";
+  if (!HaveNft()) GTEST_SKIP() << "nft (nftables) not installed: cannot cut the link";
   StartSystem();
   if (HasFatalFailure()) return;
   // sc-a to 180 deg: t_f 5.0 s at the shipped real-time factor 1.
