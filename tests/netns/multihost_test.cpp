@@ -258,6 +258,13 @@ TEST_F(MultiHost, LossTenPercentAndDelay20msPlusMinus5msOnEveryLink) {
   const std::string hub_output = hub != nullptr ? hub->Describe() : "";
   const std::string counters = lab_->LiftDelay();
   if (!counters.empty()) std::cout << counters << std::endl;
+  if (hub != nullptr) {
+    // The hub did reorder frames (closing line: "..., 0 lost on purpose, 2013 reordered, ...").
+    const std::size_t at = counters.find(" reordered");
+    const std::size_t from = at == std::string::npos ? std::string::npos : counters.rfind(", ", at);
+    ASSERT_NE(from, std::string::npos) << "no counters from the hub:\n" << hub_output;
+    EXPECT_GT(std::stol(counters.substr(from + 2, at - from - 2)), 100) << counters;
+  }
   if (HasFailure()) std::cout << hub_output << std::endl;
 }
 
