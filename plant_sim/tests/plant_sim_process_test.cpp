@@ -120,7 +120,7 @@ TEST(PlantSimProcess, RefusesBadCommandsThenFlysTheAnalyticModelASlew) {
   ASSERT_TRUE(client.WaitForPlant()) << sim.Describe();
   std::optional<msg::Telemetry> latest = client.Latest();
   ASSERT_TRUE(latest) << sim.Describe();
-  EXPECT_EQ(latest->model(), "A");
+  EXPECT_EQ(latest->model(), msg::Model::MODEL_A);
 
   // Refusals: each names what is wrong; the plant keeps running and nothing moves.
   struct Bad {

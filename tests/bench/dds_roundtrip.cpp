@@ -36,9 +36,9 @@ msg::TorqueSchedule MakePing(int segments) {
   msg::TorqueSchedule schedule;
   schedule.vehicle_id("sc-c");
   schedule.optimal(true);
-  schedule.status("optimal");
+  schedule.status(msg::PlanStatus::PLAN_OPTIMAL);
   schedule.reason("all necessary conditions verified");
-  schedule.model("C");
+  schedule.model(msg::Model::MODEL_C);
   schedule.target_angle_rad(1.5707963267948966);
   schedule.target_distance(std::numeric_limits<double>::infinity());
   schedule.final_time(2.0 * segments);

@@ -215,9 +215,9 @@ class Soak {
       if (!rdds::IsFinal(s.state())) return;
       const auto now = Clock::now();
       std::lock_guard<std::mutex> lock(mutex_);
-      auto& finals = finals_[{s.vehicle_id(), s.request_id()}];
+      auto& finals = finals_[{s.vehicle_id().to_string(), s.request_id()}];
       finals.push_back(s);
-      if (finals.size() == 1) final_arrival_[{s.vehicle_id(), s.request_id()}] = now;
+      if (finals.size() == 1) final_arrival_[{s.vehicle_id().to_string(), s.request_id()}] = now;
       changed_.notify_all();
     };
     status_ = std::make_unique<rdds::Reader<msg::RetargetStatus>>(*participant_, so);
@@ -225,7 +225,7 @@ class Soak {
     to.vehicle_ids = {kVehicles[0], kVehicles[1]};
     to.on_sample = [this](const msg::Telemetry& t) {
       std::lock_guard<std::mutex> lock(mutex_);
-      latest_telemetry_[t.vehicle_id()] = t;
+      latest_telemetry_[t.vehicle_id().to_string()] = t;
       changed_.notify_all();
     };
     telemetry_ = std::make_unique<rdds::Reader<msg::Telemetry>>(*participant_, to);

@@ -74,21 +74,21 @@ class System {
     dds::ReaderOptions<msg::RetargetStatus> so;
     so.on_sample = [this](const msg::RetargetStatus& s) {
       std::lock_guard<std::mutex> lock(mutex_);
-      history_[{s.vehicle_id(), s.request_id()}].statuses.push_back(s);
-      status_arrival_[{s.vehicle_id(), s.request_id()}].push_back(std::chrono::steady_clock::now());
+      history_[{s.vehicle_id().to_string(), s.request_id()}].statuses.push_back(s);
+      status_arrival_[{s.vehicle_id().to_string(), s.request_id()}].push_back(std::chrono::steady_clock::now());
       all_statuses_.push_back(s);
     };
     status_ = std::make_unique<dds::Reader<msg::RetargetStatus>>(*participant_, so);
     dds::ReaderOptions<msg::TorqueSchedule> sc;
     sc.on_sample = [this](const msg::TorqueSchedule& s) {
       std::lock_guard<std::mutex> lock(mutex_);
-      history_[{s.vehicle_id(), s.request_id()}].schedule = s;
+      history_[{s.vehicle_id().to_string(), s.request_id()}].schedule = s;
     };
     schedules_ = std::make_unique<dds::Reader<msg::TorqueSchedule>>(*participant_, sc);
     dds::ReaderOptions<msg::Telemetry> to;
     to.on_sample = [this](const msg::Telemetry& t) {
       std::lock_guard<std::mutex> lock(mutex_);
-      latest_telemetry_[t.vehicle_id()] = t;
+      latest_telemetry_[t.vehicle_id().to_string()] = t;
     };
     telemetry_ = std::make_unique<dds::Reader<msg::Telemetry>>(*participant_, to);
     dds::ReaderOptions<msg::TorqueCommand> co;
@@ -244,6 +244,14 @@ class System {
   int domain_;
   std::string config_dir_;
   std::string state_dir_;
+  // What the readers' callbacks fill: declared before the readers, so destroyed after them
+  // (a callback could otherwise write into a destroyed map while the test tears down).
+  std::mutex mutex_;
+  std::map<std::pair<std::string, std::uint64_t>, RequestHistory> history_;
+  std::map<std::pair<std::string, std::uint64_t>, std::vector<std::chrono::steady_clock::time_point>> status_arrival_;
+  std::vector<msg::RetargetStatus> all_statuses_;
+  std::map<std::string, msg::Telemetry> latest_telemetry_;
+  std::vector<msg::TorqueCommand> all_commands_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<msg::RetargetRequest>> requests_;
   std::unique_ptr<dds::Writer<msg::TorqueCommand>> commands_;
@@ -251,13 +259,7 @@ class System {
   std::unique_ptr<dds::Reader<msg::TorqueSchedule>> schedules_;
   std::unique_ptr<dds::Reader<msg::Telemetry>> telemetry_;
   std::unique_ptr<dds::Reader<msg::TorqueCommand>> commands_seen_;
-  std::vector<msg::TorqueCommand> all_commands_;
   std::unique_ptr<test::ChildProcess> plant_, planner_, executor_;
-  std::mutex mutex_;
-  std::map<std::pair<std::string, std::uint64_t>, RequestHistory> history_;
-  std::map<std::pair<std::string, std::uint64_t>, std::vector<std::chrono::steady_clock::time_point>> status_arrival_;
-  std::vector<msg::RetargetStatus> all_statuses_;
-  std::map<std::string, msg::Telemetry> latest_telemetry_;
   std::uint64_t next_id_ = 1;
 };
 

@@ -1,5 +1,5 @@
 // retarget/command as the plant receives it: CDR deserialisation of a TorqueCommand, the
-// reader-side validation (dds::SampleProblem), and the plant's own command validation and
+// reader-side validation (dds::ReceivedSampleProblem), and the plant's own command validation and
 // application (PlantSimulation::HandleCommand, then a short integration), as plant_sim_node
 // maps it.
 #include "fuzz_support.hpp"
@@ -14,9 +14,9 @@ using namespace retarget;
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::optional<msg::TorqueCommand> m = fuzz::Deserialize<msg::TorqueCommand>(data, size);
   if (!m) return 0;
-  if (!dds::SampleProblem(*m).empty()) return 0;
+  if (!dds::ReceivedSampleProblem(*m, dds::ReceivedVehicleIdLength()).empty()) return 0;
   sim::Command c;
-  c.vehicle_id = m->vehicle_id();
+  c.vehicle_id = m->vehicle_id().to_string();
   c.command_id = m->command_id();
   c.request_id = m->request_id();
   c.target = core::Target{m->target_angle_rad(), m->target_distance()};

@@ -73,9 +73,9 @@ int main(int argc, char** argv) {
     s.request_id(7);
     s.admission_seq(3);
     s.optimal(true);
-    s.status("optimal");
+    s.status(msg::PlanStatus::PLAN_OPTIMAL);
     s.reason("optimal: residual 1e-10");
-    s.model("C");
+    s.model(msg::Model::MODEL_C);
     s.target_angle_rad(0.785);
     s.target_distance(100);
     s.final_time(1.2);
@@ -115,7 +115,7 @@ int main(int argc, char** argv) {
     msg::Telemetry t;
     t.vehicle_id("sc-b");
     t.sim_time(3.25);
-    t.model("B");
+    t.model(msg::Model::MODEL_B);
     t.state({0, 0, 0.3, -0.2});
     t.applied_u({0, 1});
     t.active_request_id(3);

@@ -1,5 +1,5 @@
 // retarget/schedule as the executor receives it: CDR deserialisation of a TorqueSchedule,
-// the reader-side validation (dds::SampleProblem), and the executor's handling of what
+// the reader-side validation (dds::ReceivedSampleProblem), and the executor's handling of what
 // passes (NoteAdmission, OnSchedule, then telemetry and ticks), as executor_node maps it.
 #include "fuzz_support.hpp"
 
@@ -14,9 +14,9 @@ using namespace retarget;
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::optional<msg::TorqueSchedule> m = fuzz::Deserialize<msg::TorqueSchedule>(data, size);
   if (!m) return 0;
-  if (!dds::SampleProblem(*m).empty()) return 0;
+  if (!dds::ReceivedSampleProblem(*m, dds::ReceivedVehicleIdLength()).empty()) return 0;
   executor::Schedule s;
-  s.vehicle_id = m->vehicle_id();
+  s.vehicle_id = m->vehicle_id().to_string();
   s.request_id = m->request_id();
   s.admission_seq = m->admission_seq();
   s.optimal = m->optimal();

@@ -1,5 +1,5 @@
 // retarget/telemetry as the executor and the planner receive it: CDR deserialisation of a
-// Telemetry sample, the reader-side validation (dds::SampleProblem), then the executor's
+// Telemetry sample, the reader-side validation (dds::ReceivedSampleProblem), then the executor's
 // OnTelemetry and the planner's ObserveTelemetry (and an admission that uses it).
 #include "fuzz_support.hpp"
 
@@ -15,12 +15,12 @@ using namespace retarget;
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::optional<msg::Telemetry> m = fuzz::Deserialize<msg::Telemetry>(data, size);
   if (!m) return 0;
-  if (!dds::SampleProblem(*m).empty()) return 0;
+  if (!dds::ReceivedSampleProblem(*m, dds::ReceivedVehicleIdLength()).empty()) return 0;
   std::map<std::string, core::Vehicle> vehicles;
   for (const config::VehicleConfig& v : fuzz::DefaultFleet().vehicles) vehicles[v.id] = v.vehicle;
   executor::Executor executor(vehicles, executor::ExecutorOptions{});
   executor::TelemetrySample t;
-  t.vehicle_id = m->vehicle_id();
+  t.vehicle_id = m->vehicle_id().to_string();
   t.sim_time = m->sim_time();
   t.state = dds::ToState(m->state());
   executor.OnTelemetry(t, 1000.0);

@@ -116,7 +116,8 @@ std::string Describe(const msg::RetargetStatus& s) {
 
 std::string Describe(const msg::TorqueSchedule& s) {
   std::ostringstream out;
-  out << s.vehicle_id() << " request " << s.request_id() << " model " << s.model() << " " << s.status()
+  out << s.vehicle_id() << " request " << s.request_id() << " model " << dds::ToString(s.model()) << " "
+      << dds::ToString(s.status())
       << " t_f=" << Fixed(s.final_time(), 6) << " u1 switches " << s.u1_switch_times().size() << ", u2 switches "
       << s.u2_switch_times().size() << ", residual " << s.boundary_residual() << ", solved in "
       << Fixed(s.solve_time_ms(), 2) << " ms";
@@ -127,7 +128,7 @@ std::string ToJson(const msg::Telemetry& t) {
   nlohmann::json j;
   j["vehicle"] = t.vehicle_id();
   j["sim_time"] = t.sim_time();
-  j["model"] = t.model();
+  j["model"] = std::string(dds::ToString(t.model()));
   j["state"] = {t.state()[0], t.state()[1], t.state()[2], t.state()[3]};
   j["applied_u"] = {t.applied_u()[0], t.applied_u()[1]};
   j["holding_torque"] = {t.holding_torque()[0], t.holding_torque()[1]};
@@ -156,8 +157,8 @@ std::string ToJson(const msg::TorqueSchedule& s) {
   j["vehicle"] = s.vehicle_id();
   j["request_id"] = s.request_id();
   j["optimal"] = s.optimal();
-  j["status"] = s.status();
-  j["model"] = s.model();
+  j["status"] = std::string(dds::ToString(s.status()));
+  j["model"] = std::string(dds::ToString(s.model()));
   j["target_angle_rad"] = s.target_angle_rad();
   j["target_distance"] = JsonNumber(s.target_distance());
   j["tf"] = s.final_time();

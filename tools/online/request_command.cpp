@@ -153,7 +153,7 @@ int RunRequest(const RequestArgs& args) {
     std::printf("  outcome            %s: %s\n", state.c_str(), reason.c_str());
     if (schedule) {
       std::printf("  planned t_f        %.9f (model %s, solved in %.2f ms, residual %.1e)\n", schedule->final_time(),
-                  schedule->model().c_str(), schedule->solve_time_ms(), schedule->boundary_residual());
+                  std::string(dds::ToString(schedule->model())).c_str(), schedule->solve_time_ms(), schedule->boundary_residual());
       auto list = [](const std::vector<double>& v) {
         std::string s;
         for (double t : v) s += (s.empty() ? "" : ", ") + std::to_string(t);

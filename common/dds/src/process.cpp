@@ -127,14 +127,53 @@ constexpr std::array<std::pair<msg::InitialState, std::string_view>, 2> kInitial
     {msg::InitialState::FROM_CURRENT, "from_current"},
 }};
 
-}  // namespace
+constexpr std::array<std::pair<msg::Model, std::string_view>, 4> kModelNames{{
+    {msg::Model::MODEL_A, "A"},
+    {msg::Model::MODEL_B, "B"},
+    {msg::Model::MODEL_C, "C"},
+    {msg::Model::MODEL_D, "D"},
+}};
 
-std::string_view ToString(msg::RetargetState state) {
-  for (const auto& [value, name] : kStateNames) {
-    if (value == state) return name;
+constexpr std::array<std::pair<msg::PlanStatus, std::string_view>, 6> kPlanStatusNames{{
+    {msg::PlanStatus::PLAN_INVALID_PROBLEM, "invalid_problem"},
+    {msg::PlanStatus::PLAN_OPTIMAL, "optimal"},
+    {msg::PlanStatus::PLAN_NOT_CONVERGED, "not_converged"},
+    {msg::PlanStatus::PLAN_CONDITIONS_VIOLATED, "conditions_violated"},
+    {msg::PlanStatus::PLAN_SINGULAR_ARC, "singular_arc"},
+    {msg::PlanStatus::PLAN_TIME_LIMIT, "time_limit"},
+}};
+
+constexpr std::array<std::pair<msg::CommandRefusal, std::string_view>, 13> kRefusalNames{{
+    {msg::CommandRefusal::REFUSAL_NONE, "none"},
+    {msg::CommandRefusal::REFUSAL_UNKNOWN_VEHICLE, "unknown_vehicle"},
+    {msg::CommandRefusal::REFUSAL_VEHICLE_FAULTED, "vehicle_faulted"},
+    {msg::CommandRefusal::REFUSAL_BAD_TARGET, "bad_target"},
+    {msg::CommandRefusal::REFUSAL_NO_SEGMENTS, "no_segments"},
+    {msg::CommandRefusal::REFUSAL_TOO_MANY_SEGMENTS, "too_many_segments"},
+    {msg::CommandRefusal::REFUSAL_NOT_FINITE, "not_finite"},
+    {msg::CommandRefusal::REFUSAL_TORQUE_BEYOND_LIMIT, "torque_beyond_limit"},
+    {msg::CommandRefusal::REFUSAL_EMPTY_SEGMENT, "empty_segment"},
+    {msg::CommandRefusal::REFUSAL_OVERLAP, "overlap"},
+    {msg::CommandRefusal::REFUSAL_START_IN_PAST, "start_in_past"},
+    {msg::CommandRefusal::REFUSAL_BEYOND_HORIZON, "beyond_horizon"},
+    {msg::CommandRefusal::REFUSAL_BAD_VEHICLE_ID, "bad_vehicle_id"},
+}};
+
+template <class Enum, std::size_t N>
+std::string_view NameIn(const std::array<std::pair<Enum, std::string_view>, N>& names, Enum value) {
+  for (const auto& [v, name] : names) {
+    if (v == value) return name;
   }
   return "unknown";
 }
+
+}  // namespace
+
+std::string_view ToString(msg::Model model) { return NameIn(kModelNames, model); }
+std::string_view ToString(msg::PlanStatus status) { return NameIn(kPlanStatusNames, status); }
+std::string_view ToString(msg::CommandRefusal refusal) { return NameIn(kRefusalNames, refusal); }
+
+std::string_view ToString(msg::RetargetState state) { return NameIn(kStateNames, state); }
 
 std::optional<msg::RetargetState> RetargetStateFromString(std::string_view name) {
   for (const auto& [value, text] : kStateNames) {
@@ -148,19 +187,9 @@ bool IsFinal(msg::RetargetState state) {
          state == msg::RetargetState::COMPLETED || state == msg::RetargetState::ABORTED;
 }
 
-std::string_view ToString(msg::StatusSource source) {
-  for (const auto& [value, name] : kSourceNames) {
-    if (value == source) return name;
-  }
-  return "unknown";
-}
+std::string_view ToString(msg::StatusSource source) { return NameIn(kSourceNames, source); }
 
-std::string_view ToString(msg::InitialState initial_state) {
-  for (const auto& [value, name] : kInitialStateNames) {
-    if (value == initial_state) return name;
-  }
-  return "unknown";
-}
+std::string_view ToString(msg::InitialState initial_state) { return NameIn(kInitialStateNames, initial_state); }
 
 std::optional<msg::InitialState> InitialStateFromString(std::string_view name) {
   for (const auto& [value, text] : kInitialStateNames) {

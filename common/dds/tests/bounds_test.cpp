@@ -65,6 +65,18 @@ msg::TorqueSegment Segment(double start, double end, double u1, double u2) {
   return s;
 }
 
+// A schedule SampleProblem accepts: optimal, one segment.
+msg::TorqueSchedule OptimalSchedule() {
+  msg::TorqueSchedule s;
+  s.vehicle_id("sc-c");
+  s.target_distance(10);
+  s.final_time(1);
+  s.segments({Segment(0, 1, 1, 1)});
+  s.optimal(true);
+  s.status(msg::PlanStatus::PLAN_OPTIMAL);
+  return s;
+}
+
 TEST(Bounds, RequestProblems) {
   msg::RetargetRequest r;
   r.vehicle_id("sc-c");
@@ -104,12 +116,7 @@ TEST(Bounds, CommandAndScheduleProblems) {
   c.segments(std::vector<msg::TorqueSegment>(kMaxSegments + 1, Segment(0, 1, 0, 0)));
   EXPECT_EQ(SampleProblem(c), "65 segments, more than the IDL bound of 64");
 
-  msg::TorqueSchedule s;
-  s.vehicle_id("sc-c");
-  s.target_distance(10);
-  s.final_time(1);
-  s.segments({Segment(0, 1, 1, 1)});
-  s.optimal(true);
+  msg::TorqueSchedule s = OptimalSchedule();
   EXPECT_EQ(SampleProblem(s), "");
   s.u2_switch_times(std::vector<double>(kMaxSwitchTimes + 1, 0.1));
   EXPECT_EQ(SampleProblem(s), "65 u2 switch times, more than the IDL bound of 64");
@@ -120,10 +127,85 @@ TEST(Bounds, CommandAndScheduleProblems) {
   EXPECT_EQ(SampleProblem(s), "final_time must be finite and >= 0");
 }
 
+TEST(Bounds, CommandProblemsCarryThePlantsRefusalKind) {
+  using R = msg::CommandRefusal;
+  msg::TorqueCommand c;
+  c.vehicle_id("sc-c");
+  c.target_distance(10);
+  EXPECT_EQ(CommandProblem(c).first, R::REFUSAL_NO_SEGMENTS);
+  c.segments({Segment(0, 1, 1, -1)});
+  EXPECT_EQ(CommandProblem(c).first, R::REFUSAL_NONE);
+  EXPECT_EQ(CommandProblem(c).second, "");
+  c.segments({Segment(0, 1, 1.5, 0)});
+  EXPECT_EQ(CommandProblem(c).first, R::REFUSAL_TORQUE_BEYOND_LIMIT);
+  c.segments({Segment(0, 1, 1, 0), Segment(0.5, 2, 1, 0)});
+  EXPECT_EQ(CommandProblem(c).first, R::REFUSAL_OVERLAP);
+  c.segments({Segment(1, 1, 1, 0)});
+  EXPECT_EQ(CommandProblem(c).first, R::REFUSAL_EMPTY_SEGMENT);
+  c.segments({Segment(0, kNaN, 1, 0)});
+  EXPECT_EQ(CommandProblem(c).first, R::REFUSAL_NOT_FINITE);
+  c.segments(std::vector<msg::TorqueSegment>(kMaxSegments + 1, Segment(0, 1, 0, 0)));
+  EXPECT_EQ(CommandProblem(c).first, R::REFUSAL_TOO_MANY_SEGMENTS);
+  c.segments({Segment(0, 1, 1, 0)});
+  c.target_distance(0.5);
+  EXPECT_EQ(CommandProblem(c).first, R::REFUSAL_BAD_TARGET);
+  c.target_distance(10);
+  c.vehicle_id("sc\x01c");
+  EXPECT_EQ(CommandProblem(c).first, R::REFUSAL_BAD_VEHICLE_ID);
+  EXPECT_EQ(CommandProblem(c).second, SampleProblem(c));
+}
+
+TEST(Bounds, TheVehicleIdIsBoundedInTheIdlByTheConfigConstant) {
+  msg::RetargetRequest r;
+  r.vehicle_id(std::string(kMaxVehicleIdLength + 10, 'a'));  // the generated fixed_string cuts it silently
+  EXPECT_EQ(r.vehicle_id().size(), kMaxVehicleIdLength);
+  EXPECT_EQ(kMaxVehicleIdLength, config::kMaxVehicleIdLength);
+  // ... which a reader detects from the id's length on the wire.
+  EXPECT_EQ(CutVehicleIdProblem(r, kMaxVehicleIdLength), "");
+  EXPECT_EQ(CutVehicleIdProblem(r, 74),
+            "vehicle id of 74 characters, more than the IDL bound of 64 (cut on receipt to '" +
+                std::string(kMaxVehicleIdLength, 'a') + "')");
+  r.vehicle_id("sc-c");
+  EXPECT_EQ(CutVehicleIdProblem(r, 9), "vehicle id holds a NUL character at position 5 (cut on receipt to 'sc-c')");
+}
+
+TEST(Bounds, EnumFieldsOutsideTheirValuesAreProblems) {
+  msg::TorqueSchedule s = OptimalSchedule();
+  s.model(msg::Model::MODEL_D);
+  EXPECT_EQ(SampleProblem(s), "");
+  s.model(static_cast<msg::Model>(4));
+  EXPECT_EQ(SampleProblem(s), "model 4 is not a value of the enum");
+  s.model(msg::Model::MODEL_C);
+  s.status(static_cast<msg::PlanStatus>(6));
+  EXPECT_EQ(SampleProblem(s), "status 6 is not a value of the enum");
+  s.status(msg::PlanStatus::PLAN_NOT_CONVERGED);
+  EXPECT_EQ(SampleProblem(s), "optimal is true but status is not_converged");
+  s.optimal(false);
+  EXPECT_EQ(SampleProblem(s), "");
+  msg::Telemetry t;
+  t.vehicle_id("sc-a");
+  t.model(static_cast<msg::Model>(9));
+  EXPECT_EQ(SampleProblem(t), "model 9 is not a value of the enum");
+  msg::RetargetStatus st;
+  st.vehicle_id("sc-a");
+  st.refusal(static_cast<msg::CommandRefusal>(13));
+  EXPECT_EQ(SampleProblem(st), "refusal 13 is not a value of the enum");
+  st.refusal(msg::CommandRefusal::REFUSAL_BAD_VEHICLE_ID);
+  EXPECT_EQ(SampleProblem(st), "");
+  EXPECT_EQ(ToString(msg::Model::MODEL_B), "B");
+  EXPECT_EQ(ToString(msg::PlanStatus::PLAN_TIME_LIMIT), "time_limit");
+  EXPECT_EQ(ToString(msg::CommandRefusal::REFUSAL_BAD_VEHICLE_ID), "bad_vehicle_id");
+}
+
 TEST(Bounds, TelemetryAndStatusProblems) {
   msg::Telemetry t;
   t.vehicle_id("sc-a");
   EXPECT_EQ(SampleProblem(t), "");
+  t.pointing_error_rad(kNaN);  // the plant before its first command: no target
+  EXPECT_EQ(SampleProblem(t), "");
+  t.pointing_error_rad(kInf);
+  EXPECT_EQ(SampleProblem(t), "pointing_error_rad is infinite");
+  t.pointing_error_rad(0.0);
   t.state({0, kNaN, 0, 0});
   EXPECT_EQ(SampleProblem(t), "the state is not finite");
   msg::RetargetStatus st;

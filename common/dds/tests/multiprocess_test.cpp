@@ -59,7 +59,7 @@ std::vector<T> Collect(Reader<T>& reader, std::size_t count, std::chrono::millis
 template <class T>
 std::map<std::string, std::vector<unsigned long long>> IdsByVehicle(const std::vector<T>& samples) {
   std::map<std::string, std::vector<unsigned long long>> ids;
-  for (const T& sample : samples) ids[sample.vehicle_id()].push_back(probe::IdOf(sample));
+  for (const T& sample : samples) ids[sample.vehicle_id().to_string()].push_back(probe::IdOf(sample));
   return ids;
 }
 
@@ -112,7 +112,7 @@ TEST(MultiProcess, DurableTopicsReachALateJoinerWithTheNewestSamplesOfEveryVehic
 
   // The schedules arrived intact (10 segments, lists, scalars).
   for (const auto& schedule : schedule_list) {
-    const auto expected = probe::ProbeSchedule(schedule.vehicle_id(), static_cast<int>(schedule.request_id()));
+    const auto expected = probe::ProbeSchedule(schedule.vehicle_id().to_string(), static_cast<int>(schedule.request_id()));
     EXPECT_EQ(schedule, expected) << "schedule " << schedule.vehicle_id() << " " << schedule.request_id();
   }
 

@@ -209,6 +209,7 @@ TEST(Reader, LateJoinerGetsTheNewestDurableSamplesPerVehicle) {
       msg::RetargetRequest request;
       request.vehicle_id(vehicle);
       request.request_id(id);
+      request.target_distance(10.0);  // a valid request: the reader drops invalid ones
       ASSERT_TRUE(writer.Write(request));
     }
   }
@@ -287,8 +288,13 @@ TEST(Writer, SamplesAtTheIdlBoundsArriveIntactAndBeyondThemAreRefused) {
     msg::TorqueSchedule schedule;
     schedule.vehicle_id("sc-c");
     schedule.request_id(segments);
+    schedule.target_distance(10.0);
     std::vector<msg::TorqueSegment> list(segments);
-    for (std::size_t i = 0; i < segments; ++i) list[i].u1(static_cast<double>(i));
+    for (std::size_t i = 0; i < segments; ++i) {  // valid segments: the reader drops invalid samples
+      list[i].start_time(static_cast<double>(i));
+      list[i].end_time(static_cast<double>(i + 1));
+      list[i].u1(i % 2 ? 1.0 : -1.0);
+    }
     schedule.segments(list);
     schedule.u1_switch_times(std::vector<double>(kMaxSwitchTimes, 0.5));
     SetReason(schedule, std::string(reason_length, 'r'));

@@ -27,9 +27,9 @@ inline msg::TorqueSchedule ProbeSchedule(const std::string& vehicle, int id, int
   schedule.vehicle_id(vehicle);
   schedule.request_id(static_cast<unsigned long long>(id));
   schedule.optimal(true);
-  schedule.status("optimal");
+  schedule.status(msg::PlanStatus::PLAN_OPTIMAL);
   schedule.reason("probe schedule " + std::to_string(id));
-  schedule.model("C");
+  schedule.model(msg::Model::MODEL_C);
   schedule.target_angle_rad(0.5 + id);
   schedule.target_distance(20.0);
   schedule.final_time(10.0 + id);
@@ -80,7 +80,7 @@ inline msg::Telemetry ProbeTelemetry(const std::string& vehicle, int id) {
   msg::Telemetry telemetry;
   telemetry.vehicle_id(vehicle);
   telemetry.sim_time(0.01 * id);
-  telemetry.model("C");
+  telemetry.model(msg::Model::MODEL_C);
   telemetry.state({1.0 * id, 0.0, 0.0, 0.0});
   return telemetry;
 }

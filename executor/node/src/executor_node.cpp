@@ -19,7 +19,7 @@ std::map<std::string, core::Vehicle> Vehicles(const config::Fleet& fleet) {
 
 executor::Schedule FromMessage(const msg::TorqueSchedule& m) {
   executor::Schedule s;
-  s.vehicle_id = m.vehicle_id();
+  s.vehicle_id = m.vehicle_id().to_string();
   s.request_id = m.request_id();
   s.admission_seq = m.admission_seq();
   s.optimal = m.optimal();
@@ -120,10 +120,12 @@ void ExecutorNode::Process(std::vector<msg::TorqueSchedule> schedules, std::vect
                            double now) {
   // Newest admissions of the batch first: an older schedule of the same batch is then
   // closed as superseded instead of being started and preempted at once.
-  for (const msg::TorqueSchedule& s : schedules) executor_.NoteAdmission(s.vehicle_id(), s.admission_seq(), s.request_id());
+  for (const msg::TorqueSchedule& s : schedules) {
+    executor_.NoteAdmission(s.vehicle_id().to_string(), s.admission_seq(), s.request_id());
+  }
   for (const msg::RetargetStatus& s : statuses) {
     if (s.source() == msg::StatusSource::SOURCE_PLANNER && s.state() == msg::RetargetState::RECEIVED) {
-      executor_.NoteAdmission(s.vehicle_id(), s.admission_seq(), s.request_id());
+      executor_.NoteAdmission(s.vehicle_id().to_string(), s.admission_seq(), s.request_id());
     }
   }
   for (const msg::TorqueSchedule& s : schedules) Publish(executor_.OnSchedule(FromMessage(s), now));
@@ -132,7 +134,7 @@ void ExecutorNode::Process(std::vector<msg::TorqueSchedule> schedules, std::vect
       const std::optional<lifecycle::State> state = FromMessageState(s.state());
       if (!state) continue;
       executor::PlannerStatus p;
-      p.vehicle_id = s.vehicle_id();
+      p.vehicle_id = s.vehicle_id().to_string();
       p.request_id = s.request_id();
       p.admission_seq = s.admission_seq();
       p.superseded_by = s.superseded_by();
@@ -141,7 +143,7 @@ void ExecutorNode::Process(std::vector<msg::TorqueSchedule> schedules, std::vect
       Publish(executor_.OnPlannerStatus(p, now));
     } else if (s.source() == msg::StatusSource::SOURCE_PLANT_SIM && s.command_id() != 0 &&
                s.state() == msg::RetargetState::COMMAND_REFUSED) {
-      Publish(executor_.OnPlantRefusal(s.vehicle_id(), s.command_id(), s.reason().to_string(), now,
+      Publish(executor_.OnPlantRefusal(s.vehicle_id().to_string(), s.command_id(), s.reason().to_string(), now,
                                        s.refusal() == msg::CommandRefusal::REFUSAL_START_IN_PAST));
     }
   }
@@ -164,7 +166,7 @@ void ExecutorNode::Run(const std::function<bool()>& keep_running) {
     const double now = dds::WallClockSeconds();  // this process's clock only
     for (const msg::Telemetry& t : telemetry_.TakeAll()) {
       executor::TelemetrySample sample;
-      sample.vehicle_id = t.vehicle_id();
+      sample.vehicle_id = t.vehicle_id().to_string();
       sample.sim_time = t.sim_time();
       sample.state = dds::ToState(t.state());
       Publish(executor_.OnTelemetry(sample, now));

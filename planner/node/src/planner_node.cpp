@@ -16,7 +16,7 @@ namespace {
 
 Request FromMessage(const msg::RetargetRequest& m) {
   Request r;
-  r.vehicle_id = m.vehicle_id();
+  r.vehicle_id = m.vehicle_id().to_string();
   r.request_id = m.request_id();
   r.target_angle_rad = m.target_angle_rad();
   r.target_distance = m.target_distance();
@@ -24,6 +24,18 @@ Request FromMessage(const msg::RetargetRequest& m) {
   r.replaces_request_id = m.replaces_request_id();
   r.stamp_s = m.stamp_s();
   return r;
+}
+
+msg::PlanStatus ToMessage(planner::PlanStatus status) {
+  switch (status) {
+    case planner::PlanStatus::kOptimal: return msg::PlanStatus::PLAN_OPTIMAL;
+    case planner::PlanStatus::kInvalidProblem: return msg::PlanStatus::PLAN_INVALID_PROBLEM;
+    case planner::PlanStatus::kNotConverged: return msg::PlanStatus::PLAN_NOT_CONVERGED;
+    case planner::PlanStatus::kConditionsViolated: return msg::PlanStatus::PLAN_CONDITIONS_VIOLATED;
+    case planner::PlanStatus::kSingularArc: return msg::PlanStatus::PLAN_SINGULAR_ARC;
+    case planner::PlanStatus::kTimeLimit: return msg::PlanStatus::PLAN_TIME_LIMIT;
+  }
+  return msg::PlanStatus::PLAN_INVALID_PROBLEM;  // not reached: every status is named above
 }
 
 msg::RetargetState ToMessage(lifecycle::State state) {
@@ -47,19 +59,27 @@ PlannerNode::PlannerNode(dds::Participant& participant, config::Fleet fleet, Nod
     : options_(options),
       journal_(options.state_dir + "/journal.log"),
       service_(std::move(fleet), options.planner, options.service, &journal_),
-      requests_(participant),
+      requests_(participant, [this] {
+        dds::ReaderOptions<msg::RetargetRequest> o;
+        o.on_invalid = [this](const msg::RetargetRequest& m, const std::string& problem) {
+          Request r = FromMessage(m);
+          r.invalid_reason = problem;
+          invalid_requests_.Push(std::move(r));
+        };
+        return o;
+      }()),
       telemetry_(participant, [this] {
         dds::ReaderOptions<msg::Telemetry> o;
         // Only copies the sample into the service (a lock and an assignment).
         o.on_sample = [this](const msg::Telemetry& t) {
-          service_.ObserveTelemetry(t.vehicle_id(), t.sim_time(), dds::ToState(t.state()));
+          service_.ObserveTelemetry(t.vehicle_id().to_string(), t.sim_time(), dds::ToState(t.state()));
         };
         return o;
       }()),
       commands_(participant, [this] {
         dds::ReaderOptions<msg::TorqueCommand> o;
         o.on_sample = [this](const msg::TorqueCommand& c) {
-          service_.ObserveCommand(c.vehicle_id(), c.hold(), dds::SegmentsOf(c));
+          service_.ObserveCommand(c.vehicle_id().to_string(), c.hold(), dds::SegmentsOf(c));
         };
         return o;
       }()),
@@ -67,9 +87,9 @@ PlannerNode::PlannerNode(dds::Participant& participant, config::Fleet fleet, Nod
         // Durable: the executor's reports outlive a planner restart (its writer keeps them).
         dds::ReaderOptions<msg::RetargetStatus> o;
         o.on_sample = [this](const msg::RetargetStatus& s) {
-          if (!serving_) service_.ObserveAdmissionFloor(s.vehicle_id(), s.admission_seq());
+          if (!serving_) service_.ObserveAdmissionFloor(s.vehicle_id().to_string(), s.admission_seq());
           if (s.source() == msg::StatusSource::SOURCE_EXECUTOR) {
-            service_.ObserveExecutorStatus(s.vehicle_id(), s.request_id());
+            service_.ObserveExecutorStatus(s.vehicle_id().to_string(), s.request_id());
           }
         };
         return o;
@@ -109,9 +129,9 @@ void PlannerNode::Publish(const std::vector<Publication>& publications) {
       m.stamp_s(dds::WallClockSeconds());
       m.request_stamp_s(request.stamp_s);
       m.optimal(p.IsOptimal());
-      m.status(std::string(planner::PlanStatusName(p.status)));
+      m.status(ToMessage(p.status));
       m.reason(answer.reason);
-      m.model(std::string(core::ModelName(p.model)));
+      m.model(dds::ToMessage(p.model));
       m.target_angle_rad(p.target_angle_rad);
       m.target_distance(p.target_distance);
       m.initial_state(dds::ToArray(answer.initial_state));
@@ -195,6 +215,15 @@ void PlannerNode::Run(const std::function<bool()>& keep_running) {
     if (std::optional<msg::RetargetRequest> first = requests_.WaitFor(std::chrono::milliseconds(50))) {
       batch.push_back(FromMessage(*first));
       for (const msg::RetargetRequest& m : requests_.TakeAll()) batch.push_back(FromMessage(m));
+    }
+    for (Request& r : invalid_requests_.PopAll()) {  // rejected with the reason
+      if (!config::VehicleIdProblem(r.vehicle_id).empty()) {
+        // Every reader drops a status keyed by an empty or unprintable id: logged only.
+        std::fprintf(stderr, "planner: not answered (no reader takes a status for this vehicle id): request %llu of '%s': %s\n",
+                     static_cast<unsigned long long>(r.request_id), r.vehicle_id.c_str(), r.invalid_reason.c_str());
+        continue;
+      }
+      batch.push_back(std::move(r));
     }
     if (!batch.empty()) {
       Publish(service_.Admit(batch));  // journaled (one sync for the batch) before any acknowledgement

@@ -291,6 +291,9 @@ void PlannerService::Queue(VehicleQueue& q, Record& r, std::vector<Publication>&
 }
 
 std::optional<Publication> PlannerService::AdmitOne(const Request& request) {
+  if (!request.invalid_reason.empty()) {
+    return Status(request, 0, State::kRejected, "invalid request: " + request.invalid_reason);
+  }
   const config::VehicleConfig* vehicle = fleet_.Find(request.vehicle_id);
   if (vehicle == nullptr) {
     std::string known;

@@ -25,9 +25,11 @@ sim::PlantSimulation BuildPlant(const config::Fleet& fleet, const sim::PlantSimS
   return plant;
 }
 
-dds::ReaderOptions<msg::TorqueCommand> CommandReaderOptions() {
+dds::ReaderOptions<msg::TorqueCommand> CommandReaderOptions(
+    std::function<void(const msg::TorqueCommand&, const std::string&)> on_invalid) {
   dds::ReaderOptions<msg::TorqueCommand> options;
   options.receive_durable_history = false;  // never a previous run's command (see the header)
+  options.on_invalid = std::move(on_invalid);
   return options;
 }
 
@@ -79,7 +81,7 @@ msg::CommandRefusal ToMessage(sim::CommandRefusal r) {
 
 sim::Command FromMessage(const msg::TorqueCommand& m) {
   sim::Command c;
-  c.vehicle_id = m.vehicle_id();
+  c.vehicle_id = m.vehicle_id().to_string();
   c.command_id = m.command_id();
   c.request_id = m.request_id();
   c.target = core::Target{m.target_angle_rad(), m.target_distance()};
@@ -106,7 +108,7 @@ msg::Telemetry ToMessage(const sim::TelemetrySample& s, double stamp_s) {
   m.vehicle_id(s.vehicle_id);
   m.sim_time(s.sim_time);
   m.stamp_s(stamp_s);
-  m.model(std::string(core::ModelName(s.model)));
+  m.model(dds::ToMessage(s.model));
   m.state(dds::ToArray(s.state));
   m.applied_u({s.applied_u(0), s.applied_u(1)});
   m.holding_torque({s.holding_torque[0], s.holding_torque[1]});
@@ -123,7 +125,9 @@ PlantSimNode::PlantSimNode(dds::Participant& participant, const config::Fleet& f
                            const sim::PlantSimSettings& settings)
     : settings_(settings),
       plant_(BuildPlant(fleet, settings)),
-      commands_(participant, CommandReaderOptions()),
+      commands_(participant, CommandReaderOptions([this](const msg::TorqueCommand& c, const std::string& problem) {
+                  invalid_commands_.Push(InvalidCommand{c, problem});
+                })),
       status_(participant) {
   if (!(settings.telemetry_rate_hz > 0.0 && std::isfinite(settings.telemetry_rate_hz))) {
     throw std::invalid_argument("plant_sim: telemetry rate must be finite and > 0");
@@ -180,12 +184,14 @@ void PlantSimNode::Run(const std::function<bool()>& keep_running) {
   while (keep_running()) {
     const double next_time = static_cast<double>(sample_index_ + 1) / rate;
     if (!paced) {
+      RefuseInvalidCommands();
       for (const msg::TorqueCommand& c : commands_.TakeAll()) ApplyCommand(c, sim_time_.load());
     } else {
       const Clock::time_point due =
           wall_start + std::chrono::duration_cast<Clock::duration>(Seconds(next_time / rtf));
       for (Clock::time_point now = Clock::now(); now < due; now = Clock::now()) {
         if (!keep_running()) return;
+        RefuseInvalidCommands();
         const auto wait = std::min<Clock::duration>(due - now, kMaxWait);
         if (std::optional<msg::TorqueCommand> c = commands_.WaitFor(wait)) {
           // The simulation time this wall instant stands for, within the current step.
@@ -201,6 +207,7 @@ void PlantSimNode::Run(const std::function<bool()>& keep_running) {
 }
 
 double PlantSimNode::Step() {
+  RefuseInvalidCommands();
   for (const msg::TorqueCommand& c : commands_.TakeAll()) ApplyCommand(c, sim_time_.load());
   ++sample_index_;
   const double next_time = static_cast<double>(sample_index_) / settings_.telemetry_rate_hz;
@@ -231,6 +238,27 @@ void PlantSimNode::ApplyCommand(const msg::TorqueCommand& m, double sim_now) {
   std::fprintf(stderr, "plant_sim: %s: %s\n", command.vehicle_id.c_str(), reason.c_str());
   PublishStatus(command.vehicle_id, command.request_id, command.command_id, msg::RetargetState::COMMAND_REFUSED,
                 reason, pointing_error(), ToMessage(outcome.refusal));
+}
+
+void PlantSimNode::RefuseInvalidCommands() {
+  for (const InvalidCommand& bad : invalid_commands_.PopAll()) {
+    const msg::TorqueCommand& m = bad.command;
+    msg::CommandRefusal kind = dds::CommandProblem(m).first;
+    // Only the reader saw what is wrong (a vehicle id cut on receipt): the id is the fault.
+    if (kind == msg::CommandRefusal::REFUSAL_NONE) kind = msg::CommandRefusal::REFUSAL_BAD_VEHICLE_ID;
+    ++commands_refused_;
+    const std::string vehicle_id(m.vehicle_id());
+    const std::string reason = "command " + std::to_string(m.command_id()) + " refused (" +
+                               std::string(dds::ToString(kind)) + "): " + bad.problem;
+    if (!config::VehicleIdProblem(vehicle_id).empty()) {
+      // Every reader drops a status keyed by an empty or unprintable id: logged and counted only.
+      std::fprintf(stderr, "plant_sim: not answered (no reader takes a status for this vehicle id): '%s': %s\n",
+                   vehicle_id.c_str(), reason.c_str());
+      continue;
+    }
+    std::fprintf(stderr, "plant_sim: %s: %s\n", vehicle_id.c_str(), reason.c_str());
+    PublishStatus(vehicle_id, m.request_id(), m.command_id(), msg::RetargetState::COMMAND_REFUSED, reason, 0.0, kind);
+  }
 }
 
 void PlantSimNode::AdvanceAndPublish(double time) {

@@ -7,21 +7,27 @@
 /// Writing (Writer<T>::Write applies these to every sample, so every process benefits):
 ///   - a segment list or switch-time list longer than its IDL bound (64) is refused: Write
 ///     returns false and says why on stderr; nothing is cut silently;
-///   - a vehicle id that is empty or longer than 64 characters is refused (a longer one
-///     cannot be serialised as the DDS key: fastcdr threw NotEnoughMemoryException);
+///   - a vehicle id that is empty is refused. The IDL bounds it to string<64>, which
+///     fastddsgen 2.3 generates as fixed_string<64>: a longer std::string is cut silently
+///     when assigned, so every producer of ids checks config::VehicleIdProblem first (the
+///     fleet loader, the CLI); the length check below stays for a type that can hold more;
 ///   - a reason at its bound of 1024 characters ends with kTruncationMarker: generated
 ///     fixed_string<1024> fields cut longer text silently, so the writer marks a reason that
 ///     may have been cut. Set reasons with SetReason() (or BoundedReason()) to cut at a
 ///     character boundary and keep the marker.
 /// Receiving: SampleProblem(sample) names the first thing wrong with a received sample
 /// (bounds, finite numbers, ranges, enum values), "" when there is none, so a reader can
-/// answer it with a status and a reason instead of acting on it.
+/// answer it with a status and a reason instead of acting on it. Reader<T> applies it to every
+/// sample it takes, together with CutVehicleIdProblem() (an id cut on receipt), and never
+/// delivers an invalid sample as a valid one (reader.hpp: on_invalid, or dropped, logged and
+/// counted).
 
 #include <cmath>
 #include <cstddef>
 #include <string>
 #include <string_view>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "Retarget.h"
@@ -36,6 +42,11 @@ inline constexpr std::size_t kMaxVehicleIdLength = config::kMaxVehicleIdLength; 
 inline constexpr std::size_t kMaxReasonLength = 1024;                           ///< string<1024> reason
 inline constexpr std::size_t kMaxSegments = 64;      ///< sequence<TorqueSegment, 64>
 inline constexpr std::size_t kMaxSwitchTimes = 64;   ///< sequence<double, 64>
+
+// The IDL's vehicle_id bound is the constant the fleet loader and the CLI check.
+static_assert(std::remove_reference_t<decltype(std::declval<msg::RetargetRequest&>().vehicle_id())>::max_size ==
+                  kMaxVehicleIdLength,
+              "idl/Retarget.idl: vehicle_id must be string<config::kMaxVehicleIdLength>");
 
 /// Ends a reason that was (or may have been) cut at kMaxReasonLength.
 inline constexpr std::string_view kTruncationMarker = " [...truncated]";
@@ -149,7 +160,7 @@ namespace detail {
 inline bool Finite(double v) { return std::isfinite(v); }
 
 // An enum field outside its enumerators (ToString names every enumerator and answers
-// "unknown" for anything else). A field that is a string in this version of the IDL passes.
+// "unknown" for anything else).
 template <class E>
 std::string EnumProblem(const E& value, const char* field) {
   if constexpr (std::is_enum_v<E>) {
@@ -161,19 +172,21 @@ std::string EnumProblem(const E& value, const char* field) {
   return "";
 }
 
-inline std::string SegmentsProblem(const std::vector<msg::TorqueSegment>& segments) {
-  if (segments.size() > kMaxSegments) return Count(segments.size(), "segments", kMaxSegments);
+// What is wrong with a segment list, and the plant's refusal kind for it.
+inline std::pair<msg::CommandRefusal, std::string> SegmentsProblem(const std::vector<msg::TorqueSegment>& segments) {
+  using R = msg::CommandRefusal;
+  if (segments.size() > kMaxSegments) return {R::REFUSAL_TOO_MANY_SEGMENTS, Count(segments.size(), "segments", kMaxSegments)};
   for (std::size_t i = 0; i < segments.size(); ++i) {
     const msg::TorqueSegment& s = segments[i];
     const std::string which = "segment " + std::to_string(i) + ": ";
     if (!Finite(s.start_time()) || !Finite(s.end_time()) || !Finite(s.u1()) || !Finite(s.u2())) {
-      return which + "a time or torque is not finite";
+      return {R::REFUSAL_NOT_FINITE, which + "a time or torque is not finite"};
     }
-    if (!(s.end_time() > s.start_time())) return which + "end_time must be after start_time";
-    if (std::abs(s.u1()) > 1.0 || std::abs(s.u2()) > 1.0) return which + "|u1| and |u2| must be <= 1";
-    if (i > 0 && s.start_time() < segments[i - 1].end_time()) return which + "starts before the previous one ends";
+    if (!(s.end_time() > s.start_time())) return {R::REFUSAL_EMPTY_SEGMENT, which + "end_time must be after start_time"};
+    if (std::abs(s.u1()) > 1.0 || std::abs(s.u2()) > 1.0) return {R::REFUSAL_TORQUE_BEYOND_LIMIT, which + "|u1| and |u2| must be <= 1"};
+    if (i > 0 && s.start_time() < segments[i - 1].end_time()) return {R::REFUSAL_OVERLAP, which + "starts before the previous one ends"};
   }
-  return "";
+  return {R::REFUSAL_NONE, ""};
 }
 
 inline std::string TargetProblem(double angle_rad, double distance) {
@@ -208,7 +221,12 @@ inline std::string SampleProblem(const msg::RetargetRequest& r) {
 
 inline std::string SampleProblem(const msg::TorqueSchedule& s) {
   if (auto p = detail::VehicleIdProblemOf(detail::TextOf(s.vehicle_id())); !p.empty()) return p;
-  if (auto p = detail::SegmentsProblem(s.segments()); !p.empty()) return p;
+  if (auto p = detail::EnumProblem(s.model(), "model"); !p.empty()) return p;
+  if (auto p = detail::EnumProblem(s.status(), "status"); !p.empty()) return p;
+  if (s.optimal() != (s.status() == msg::PlanStatus::PLAN_OPTIMAL)) {
+    return std::string("optimal is ") + (s.optimal() ? "true" : "false") + " but status is " + std::string(ToString(s.status()));
+  }
+  if (auto p = detail::SegmentsProblem(s.segments()).second; !p.empty()) return p;
   if (s.u1_switch_times().size() > kMaxSwitchTimes) return detail::Count(s.u1_switch_times().size(), "u1 switch times", kMaxSwitchTimes);
   if (s.u2_switch_times().size() > kMaxSwitchTimes) return detail::Count(s.u2_switch_times().size(), "u2 switch times", kMaxSwitchTimes);
   if (!detail::AllFinite(s.u1_switch_times()) || !detail::AllFinite(s.u2_switch_times())) return "a switch time is not finite";
@@ -219,19 +237,29 @@ inline std::string SampleProblem(const msg::TorqueSchedule& s) {
   return detail::TargetProblem(s.target_angle_rad(), s.target_distance());
 }
 
-inline std::string SampleProblem(const msg::TorqueCommand& c) {
-  if (auto p = detail::VehicleIdProblemOf(detail::TextOf(c.vehicle_id())); !p.empty()) return p;
-  if (auto p = detail::SegmentsProblem(c.segments()); !p.empty()) return p;
-  if (!c.hold() && c.segments().empty()) return "neither segments nor hold";
-  return detail::TargetProblem(c.target_angle_rad(), c.target_distance());
+/// What is wrong with a received command and the plant's refusal kind for it ({REFUSAL_NONE,
+/// ""} when nothing is): the plant answers a command that fails here with COMMAND_REFUSED of
+/// that kind before its own checks (PlantSimulation::HandleCommand, which knows the fleet and
+/// the time) see it.
+inline std::pair<msg::CommandRefusal, std::string> CommandProblem(const msg::TorqueCommand& c) {
+  using R = msg::CommandRefusal;
+  if (auto p = detail::VehicleIdProblemOf(detail::TextOf(c.vehicle_id())); !p.empty()) return {R::REFUSAL_BAD_VEHICLE_ID, p};
+  if (auto p = detail::SegmentsProblem(c.segments()); !p.second.empty()) return p;
+  if (!c.hold() && c.segments().empty()) return {R::REFUSAL_NO_SEGMENTS, "neither segments nor hold"};
+  if (auto p = detail::TargetProblem(c.target_angle_rad(), c.target_distance()); !p.empty()) return {R::REFUSAL_BAD_TARGET, p};
+  return {R::REFUSAL_NONE, ""};
 }
+
+inline std::string SampleProblem(const msg::TorqueCommand& c) { return CommandProblem(c).second; }
 
 inline std::string SampleProblem(const msg::Telemetry& t) {
   if (auto p = detail::VehicleIdProblemOf(detail::TextOf(t.vehicle_id())); !p.empty()) return p;
+  if (auto p = detail::EnumProblem(t.model(), "model"); !p.empty()) return p;
   if (!detail::Finite(t.sim_time())) return "sim_time is not finite";
   if (!detail::AllFinite(t.state())) return "the state is not finite";
   if (!detail::AllFinite(t.applied_u()) || !detail::AllFinite(t.holding_torque())) return "a torque is not finite";
-  if (!detail::Finite(t.pointing_error_rad())) return "pointing_error_rad is not finite";
+  // NaN is the plant's "no target yet" (before its first command); an infinity is nothing.
+  if (std::isinf(t.pointing_error_rad())) return "pointing_error_rad is infinite";
   return "";
 }
 
@@ -239,8 +267,32 @@ inline std::string SampleProblem(const msg::RetargetStatus& s) {
   if (auto p = detail::VehicleIdProblemOf(detail::TextOf(s.vehicle_id())); !p.empty()) return p;
   if (auto p = detail::EnumProblem(s.state(), "state"); !p.empty()) return p;
   if (auto p = detail::EnumProblem(s.source(), "source"); !p.empty()) return p;
+  if (auto p = detail::EnumProblem(s.refusal(), "refusal"); !p.empty()) return p;
   if (!detail::Finite(s.planned_time()) || !detail::Finite(s.achieved_time())) return "a time is not finite";
   return "";
+}
+
+/// Why the vehicle id of a received sample is not what was sent ("" when it is): the
+/// generated fixed_string<64> keeps the first 64 characters of a longer id and stops at a NUL,
+/// silently. `wire_length` is the id's length on the wire (ReceivedVehicleIdLength()).
+template <class Message>
+std::string CutVehicleIdProblem(const Message& sample, std::size_t wire_length) {
+  const std::size_t got = detail::LengthOf(sample.vehicle_id());
+  if (wire_length == got) return "";
+  if (wire_length > kMaxVehicleIdLength) {
+    return "vehicle id of " + std::to_string(wire_length) + " characters, more than the IDL bound of " +
+           std::to_string(kMaxVehicleIdLength) + " (cut on receipt to '" + detail::TextOf(sample.vehicle_id()) + "')";
+  }
+  return "vehicle id holds a NUL character at position " + std::to_string(got + 1) + " (cut on receipt to '" +
+         detail::TextOf(sample.vehicle_id()) + "')";
+}
+
+/// What a reader finds wrong with a sample it received ("" when nothing is): an id cut on
+/// receipt first (`wire_length`: ReceivedVehicleIdLength() of topics.hpp), then SampleProblem.
+template <class Message>
+std::string ReceivedSampleProblem(const Message& sample, std::size_t wire_length) {
+  std::string problem = CutVehicleIdProblem(sample, wire_length);
+  return problem.empty() ? SampleProblem(sample) : problem;
 }
 
 }  // namespace retarget::dds

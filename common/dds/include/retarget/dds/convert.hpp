@@ -5,6 +5,7 @@
 /// shared by every node so each field is mapped in one place.
 
 #include <array>
+#include <optional>
 #include <vector>
 
 #include "Retarget.h"
@@ -19,6 +20,29 @@ inline core::State ToState(const std::array<double, 4>& a) { return core::State(
 
 /// A state as a message's `double[4]` field.
 inline std::array<double, 4> ToArray(const core::State& x) { return {x(0), x(1), x(2), x(3)}; }
+
+/// A vehicle model, core to message.
+inline msg::Model ToMessage(core::Model model) {
+  switch (model) {
+    case core::Model::A: return msg::Model::MODEL_A;
+    case core::Model::B: return msg::Model::MODEL_B;
+    case core::Model::C: return msg::Model::MODEL_C;
+    case core::Model::D: return msg::Model::MODEL_D;
+  }
+  return msg::Model::MODEL_C;  // not reached: every model is named above
+}
+
+/// A vehicle model, message to core; nothing for a value outside the enum (SampleProblem
+/// refuses such a sample before it gets here).
+inline std::optional<core::Model> FromMessage(msg::Model model) {
+  switch (model) {
+    case msg::Model::MODEL_A: return core::Model::A;
+    case msg::Model::MODEL_B: return core::Model::B;
+    case msg::Model::MODEL_C: return core::Model::C;
+    case msg::Model::MODEL_D: return core::Model::D;
+  }
+  return std::nullopt;
+}
 
 /// One torque segment, message to core.
 inline core::TorqueSegment FromMessage(const msg::TorqueSegment& m) {

@@ -81,4 +81,16 @@ std::string_view ToString(msg::StatusSource source);
 /// The initial state named by ToString(), or nothing for any other text.
 std::optional<msg::InitialState> InitialStateFromString(std::string_view name);
 
+/// "A", "B", "C", "D"; "unknown" for a value outside the enum.
+std::string_view ToString(msg::Model model);
+
+/// The solver's status name as the planner prints it: "optimal", "invalid_problem",
+/// "not_converged", "conditions_violated", "singular_arc", "time_limit"; "unknown" otherwise.
+std::string_view ToString(msg::PlanStatus status);
+
+/// The plant's refusal kind: "none", "unknown_vehicle", "vehicle_faulted", "bad_target",
+/// "no_segments", "too_many_segments", "not_finite", "torque_beyond_limit", "empty_segment",
+/// "overlap", "start_in_past", "beyond_horizon", "bad_vehicle_id"; "unknown" otherwise.
+std::string_view ToString(msg::CommandRefusal refusal);
+
 }  // namespace retarget::dds

@@ -4,8 +4,11 @@
 /// Reader<T>: a typed DDS DataReader of one of the subsystem's topics, delivering samples to
 /// the node's own thread through a queue (or to a callback that only enqueues).
 
+#include <atomic>
+#include <cerrno>  // program_invocation_short_name (glibc)
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
 #include <functional>
 #include <map>
 #include <memory>
@@ -17,6 +20,7 @@
 #include <vector>
 
 #include "retarget/dds/blocking_queue.hpp"
+#include "retarget/dds/bounds.hpp"
 #include "retarget/dds/detail/endpoints.hpp"
 #include "retarget/dds/participant.hpp"
 #include "retarget/dds/topics.hpp"
@@ -50,6 +54,13 @@ struct ReaderOptions {
   /// Called on a DDS thread when some vehicle's samples did not arrive within the requested
   /// deadline (lost telemetry). Same rule: only record or enqueue.
   std::function<void(const DeadlineMissed&)> on_deadline_missed;
+  /// Every sample taken is validated first (bounds.hpp: CutVehicleIdProblem, then
+  /// SampleProblem) and an invalid one is never delivered as a valid one. If this is set,
+  /// each invalid sample is passed to it with its problem (DDS listener thread: only copy and
+  /// enqueue), so the node can answer it (the planner rejects a request, the plant refuses a
+  /// command); if not, it is dropped with a rate-limited line on stderr. Either way it is
+  /// counted in InvalidCount(). Not subject to the vehicle filter (a cut id may pass it).
+  std::function<void(const T&, const std::string& problem)> on_invalid;
 };
 
 /// Subscribes to message type T (one of the five topic types, see topics.hpp).
@@ -130,6 +141,8 @@ class Reader {
   std::uint64_t ReceivedCount() const { return state_->received.load(); }
   /// Samples discarded by the vehicle filter.
   std::uint64_t FilteredOutCount() const { return state_->filtered_out.load(); }
+  /// Samples that failed validation (passed to on_invalid, or dropped and logged).
+  std::uint64_t InvalidCount() const { return state_->invalid.load(); }
   /// Samples dropped because the queue was full.
   std::uint64_t DroppedCount() const { return state_->queue.Dropped(); }
   /// Requested-deadline misses so far (all vehicles).
@@ -148,7 +161,29 @@ class Reader {
     explicit State(const Options& options)
         : queue(options.queue_capacity),
           on_sample(options.on_sample),
+          on_invalid(options.on_invalid),
+          topic(options.topic_name.empty() ? std::string(Traits::kTopicName) : options.topic_name),
           vehicle_filter(options.vehicle_ids.begin(), options.vehicle_ids.end()) {}
+
+    // The first invalid sample is logged at once, later ones at most once per
+    // kInvalidLogInterval (with the count of those not logged).
+    static constexpr std::chrono::seconds kInvalidLogInterval{5};
+
+    void Invalid(const T& sample, const std::string& problem) {
+      const std::uint64_t count = invalid.fetch_add(1) + 1;
+      if (on_invalid) {
+        on_invalid(sample, problem);
+        return;
+      }
+      const auto now = std::chrono::steady_clock::now();
+      std::lock_guard<std::mutex> lock(log_mutex);
+      if (logged_invalid != 0 && now - last_invalid_log < kInvalidLogInterval) return;
+      std::fprintf(stderr, "%s: dropped an invalid sample on %s (vehicle '%s'): %s (%llu invalid so far)\n",
+                   program_invocation_short_name, topic.c_str(), sample.vehicle_id().c_str(), problem.c_str(),
+                   static_cast<unsigned long long>(count));
+      last_invalid_log = now;
+      logged_invalid = count;
+    }
 
     void NoteInstance(const eprosima::fastdds::dds::InstanceHandle_t& handle, const std::string& vehicle_id) {
       std::lock_guard<std::mutex> lock(instances_mutex);
@@ -174,8 +209,13 @@ class Reader {
       while (reader->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) continue;  // dispose / unregister notifications carry no data
         received.fetch_add(1);
-        NoteInstance(info.instance_handle, sample.vehicle_id());
-        if (!Accepts(sample.vehicle_id())) {
+        if (const std::string problem = ReceivedSampleProblem(sample, ReceivedVehicleIdLength()); !problem.empty()) {
+          Invalid(sample, problem);
+          continue;
+        }
+        const std::string vehicle_id(sample.vehicle_id());
+        NoteInstance(info.instance_handle, vehicle_id);
+        if (!Accepts(vehicle_id)) {
           filtered_out.fetch_add(1);
           continue;
         }
@@ -189,6 +229,12 @@ class Reader {
 
     BlockingQueue<T> queue;
     std::function<void(const T&)> on_sample;
+    std::function<void(const T&, const std::string&)> on_invalid;
+    std::string topic;
+    std::atomic<std::uint64_t> invalid{0};
+    std::mutex log_mutex;
+    std::chrono::steady_clock::time_point last_invalid_log;
+    std::uint64_t logged_invalid = 0;
     std::mutex filter_mutex;
     std::set<std::string> vehicle_filter;
     std::atomic<std::uint64_t> received{0};

@@ -13,11 +13,15 @@
 ///
 /// QoS lives in config/dds_profiles.xml, one writer and one reader profile per topic.
 
+#include <cstddef>
+#include <string>
 #include <string_view>
 
 #include "Retarget.h"
 #include "RetargetPubSubTypes.h"
 
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
 #include <fastcdr/exceptions/Exception.h>
 
 namespace retarget::dds {
@@ -49,6 +53,10 @@ inline constexpr std::string_view kStatusReader = "status_reader";
 /// The name of the XML profiles file inside a config folder (`--config DIR`).
 inline constexpr std::string_view kProfilesFileName = "dds_profiles.xml";
 
+namespace detail {
+inline thread_local std::size_t received_vehicle_id_length = 0;
+}  // namespace detail
+
 /// A generated TopicDataType whose deserialize() never throws. The generated code catches
 /// only fastcdr's NotEnoughMemoryException; a payload whose encapsulation header is not CDR,
 /// or a boolean byte other than 0 or 1, makes fastcdr throw BadParamException (found by
@@ -56,17 +64,40 @@ inline constexpr std::string_view kProfilesFileName = "dds_profiles.xml";
 /// (common.dds.malformed passes without this guard too); the guard makes "a sample that does
 /// not deserialise is dropped" explicit instead of relying on it, and is what the fuzz
 /// harnesses deserialise with.
+///
+/// It also measures the vehicle id as it is on the wire (vehicle_id is the first member of
+/// every topic type): the generated fixed_string<64> cuts a longer id, or one holding a NUL,
+/// silently, so Reader<T> compares ReceivedVehicleIdLength() with the id it got and answers a
+/// cut id as invalid instead of acting on another vehicle's name.
 template <class Generated>
 class GuardedPubSubType : public Generated {
  public:
   bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    detail::received_vehicle_id_length = 0;
     try {
+      detail::received_vehicle_id_length = WireVehicleIdLength(payload);
       return Generated::deserialize(payload, data);
     } catch (const eprosima::fastcdr::exception::Exception&) {
       return false;
     }
   }
+
+  /// Bytes of the vehicle id (the payload's first string) before the generated type cuts it.
+  /// @throws eprosima::fastcdr::exception::Exception on a payload that does not deserialise.
+  static std::size_t WireVehicleIdLength(eprosima::fastrtps::rtps::SerializedPayload_t* payload) {
+    eprosima::fastcdr::FastBuffer buffer(reinterpret_cast<char*>(payload->data), payload->length);
+    eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
+    cdr.read_encapsulation();
+    std::string id;
+    cdr >> id;
+    return id.size();
+  }
 };
+
+/// The length on the wire of the vehicle id of the sample a GuardedPubSubType deserialised
+/// last on this thread (DataReader::take deserialises on the calling thread); 0 after a
+/// payload that did not deserialise.
+inline std::size_t ReceivedVehicleIdLength() { return detail::received_vehicle_id_length; }
 
 /// Maps a generated message type to its generated TopicDataType, its default topic and its
 /// QoS profiles (PubSubType: the generated type, guarded). Only the five topic types have

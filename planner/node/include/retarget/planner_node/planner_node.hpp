@@ -68,6 +68,9 @@ class PlannerNode {
   journal::FileJournal journal_;
   PlannerService service_;
   std::atomic<bool> serving_{false};
+  // Requests that failed the reader's validation, with the reason (filled on the DDS thread,
+  // answered as rejected by Run); declared before the reader that fills it.
+  dds::BlockingQueue<Request> invalid_requests_;
   dds::Reader<msg::RetargetRequest> requests_;
   dds::Reader<msg::Telemetry> telemetry_;
   dds::Reader<msg::TorqueCommand> commands_;

@@ -36,6 +36,9 @@ struct Request {
   bool from_current_state = false;   ///< else from rest at the current angles
   std::uint64_t replaces_request_id = 0;  ///< != 0: the executor's re-plan of that operator request
   double stamp_s = 0.0;              ///< sender's wall clock (latency measurement only)
+  /// Set by the node when the received sample failed the reader's validation (bounds.hpp):
+  /// the request is rejected with it at admission, before anything else is looked at.
+  std::string invalid_reason;
 };
 
 /// The planner's answer to one solved request.

@@ -96,6 +96,8 @@ class PlantSimNode {
 
  private:
   void ApplyCommand(const msg::TorqueCommand& command, double sim_now);
+  // Answers each command that failed the reader's validation with COMMAND_REFUSED.
+  void RefuseInvalidCommands();
   void AdvanceAndPublish(double time);
   void PublishStatus(const std::string& vehicle_id, std::uint64_t request_id,
                      std::uint64_t command_id, msg::RetargetState state, const std::string& reason,
@@ -106,6 +108,13 @@ class PlantSimNode {
   std::uint64_t sample_index_ = 0;
   std::atomic<double> sim_time_{0.0};
 
+  // Commands that failed the reader's validation, with the reason (filled on the DDS thread);
+  // declared before the reader that fills it.
+  struct InvalidCommand {
+    msg::TorqueCommand command;
+    std::string problem;
+  };
+  dds::BlockingQueue<InvalidCommand> invalid_commands_;
   dds::Reader<msg::TorqueCommand> commands_;
   // One telemetry writer per vehicle (index as in plant_). A best-effort reader drops a sample
   // whose sequence number is below the last it received from the same writer, so with one
