@@ -34,3 +34,8 @@ retention:
   # Requests remembered per vehicle (for duplicates and restarts); the oldest answered ones
   # are dropped beyond this.
   max_records: 64
+
+# Fleet file in the same config directory (vehicle ids, models, mass properties, torque limits,
+# initial states). Declared once for every process: planner.yaml, executor.yaml and
+# plant_sim.yaml must name the same file.
+fleet_file: vehicles.yaml

@@ -38,5 +38,7 @@ run:
   # Wall seconds after which the process exits by itself; 0 = until SIGINT/SIGTERM.
   duration_s: 0
 
-# Fleet file in the same config directory (vehicle ids, models, mass properties, initial states).
+# Fleet file in the same config directory (vehicle ids, models, mass properties, torque limits,
+# initial states). Declared once for every process: planner.yaml, executor.yaml and
+# plant_sim.yaml must name the same file.
 fleet_file: vehicles.yaml

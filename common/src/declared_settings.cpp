@@ -7,8 +7,22 @@ namespace retarget::config {
 // Units: "time unit" is the vehicles' time unit (the paper's nondimensional unit for its
 // constants, s for SI ones); "s" is wall-clock seconds.
 
+namespace {
+
+// The fleet file: declared once, here, and part of every process's settings (planner.yaml,
+// executor.yaml, plant_sim.yaml), so each process loads the fleet the same way:
+// config::LoadFleet(config::ConfigPath(config_dir, fleet_file)), validated as a whole.
+SettingsScheme& WithFleetFile(SettingsScheme& scheme) {
+  return scheme.String("fleet_file", "vehicles.yaml", false,
+                       "Fleet file in the same config directory (vehicle ids, models, mass properties, torque limits, "
+                       "initial states). Every process reads its own copy of this setting: give the three files the "
+                       "same name, or planner, executor and plant_sim fly different fleets.");
+}
+
+}  // namespace
+
 const SettingsScheme& PlannerScheme() {
-  static const SettingsScheme scheme =
+  static const SettingsScheme scheme = WithFleetFile(
       SettingsScheme("planner.yaml", "Settings of the planner process (`planner --config DIR` reads DIR/planner.yaml).")
           .Integer("worker_threads", 2, 1, 64, "threads", "Solves that may run at once (requests for different vehicles).")
           .Number("startup_settle_s", 1.0, AtLeast(0), AtMost(60), "s",
@@ -35,12 +49,12 @@ const SettingsScheme& PlannerScheme() {
                   "Folder of the planner's durable state (request journal); empty: a per-user default.")
           .Integer("retention.max_records", 64, 1, 1000000, "records per vehicle",
                    "Requests remembered per vehicle (for duplicates and restarts); the oldest answered ones are "
-                   "dropped beyond this.");
+                   "dropped beyond this."));
   return scheme;
 }
 
 const SettingsScheme& ExecutorScheme() {
-  static const SettingsScheme scheme =
+  static const SettingsScheme scheme = WithFleetFile(
       SettingsScheme("executor.yaml",
                      "Settings of the executor process (`executor --config DIR` reads DIR/executor.yaml).")
           .Number("lead_time", 0.2, Above(0), AtMost(1e3), "time unit",
@@ -81,12 +95,12 @@ const SettingsScheme& ExecutorScheme() {
           .String("state_dir", "", true,
                   "Folder of the executor's durable state; empty: a per-user default.")
           .Integer("retention.max_records", 64, 8, 1000000, "records per vehicle",
-                   "Finished requests remembered per vehicle; the oldest are dropped beyond this.");
+                   "Finished requests remembered per vehicle; the oldest are dropped beyond this."));
   return scheme;
 }
 
 const SettingsScheme& PlantSimScheme() {
-  static const SettingsScheme scheme =
+  static const SettingsScheme scheme = WithFleetFile(
       SettingsScheme("plant_sim.yaml",
                      "Plant simulator settings (`plant_sim --config DIR` reads DIR/plant_sim.yaml). The options "
                      "--real-time-factor, --telemetry-rate-hz, --as-fast-as-possible and --duration override "
@@ -116,9 +130,7 @@ const SettingsScheme& PlantSimScheme() {
                   "A command whose last segment ends later than now + max_horizon is refused: it was almost "
                   "certainly written in another time base (e.g. wall-clock seconds).")
           .Number("run.duration_s", 0.0, AtLeast(0), kNoUpperBound, "s",
-                  "Wall seconds after which the process exits by itself; 0 = until SIGINT/SIGTERM.")
-          .String("fleet_file", "vehicles.yaml", false,
-                  "Fleet file in the same config directory (vehicle ids, models, mass properties, initial states).");
+                  "Wall seconds after which the process exits by itself; 0 = until SIGINT/SIGTERM."));
   return scheme;
 }
 

@@ -25,6 +25,7 @@ NodeOptions NodeOptionsFrom(const config::SettingValues& v) {
   o.startup_settle_s = v.Number("startup_settle_s");
   e.schedule_timeout_s = v.Number("schedule_timeout_s");
   o.state_dir = v.String("state_dir");
+  o.fleet_file = v.String("fleet_file");
   e.records_per_vehicle = v.Integer("retention.max_records");
   std::string error;
   if (!e.IsValid(&error)) throw config::ConfigError(v.origin() + ": " + error);

@@ -51,6 +51,7 @@ prediction_step: 0.002
 loop_period_s: 0.004
 state_dir: /var/lib/retarget
 retention: {max_records: 9}
+fleet_file: other-fleet.yaml
 )", "executor.yaml"));
   const executor::ExecutorOptions& e = o.executor;
   EXPECT_EQ(e.lead_time, 0.4);
@@ -67,6 +68,8 @@ retention: {max_records: 9}
   EXPECT_EQ(o.loop_period_s, 0.004);
   EXPECT_EQ(o.state_dir, "/var/lib/retarget");
   EXPECT_EQ(e.records_per_vehicle, 9);
+  EXPECT_EQ(o.fleet_file, "other-fleet.yaml");
+  EXPECT_EQ(LoadNodeOptions(config::Settings()).fleet_file, "vehicles.yaml");
 }
 
 TEST(ExecutorSettings, TyposAndBoundsAreErrors) {

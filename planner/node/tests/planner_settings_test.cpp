@@ -45,6 +45,7 @@ solver: {max_solve_time_ms: 900, boundary_tolerance: 1.0e-7, use_warm_start: fal
          check_analytic_numerically: true}
 state_dir: /var/lib/retarget
 retention: {max_records: 5}
+fleet_file: other-fleet.yaml
 )", "planner.yaml"));
   EXPECT_EQ(o.worker_threads, 3);
   EXPECT_EQ(o.startup_settle_s, 2.5);
@@ -56,6 +57,8 @@ retention: {max_records: 5}
   EXPECT_FALSE(o.planner.use_warm_start);
   EXPECT_TRUE(o.planner.check_analytic_numerically);
   EXPECT_EQ(o.state_dir, "/var/lib/retarget");
+  EXPECT_EQ(o.fleet_file, "other-fleet.yaml");
+  EXPECT_EQ(LoadNodeOptions(config::Settings()).fleet_file, "vehicles.yaml");
 }
 
 TEST(PlannerSettings, TyposAndBoundsAreErrors) {

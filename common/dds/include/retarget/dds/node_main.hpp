@@ -71,8 +71,9 @@ int NodeMain(int argc, char** argv, const std::string& name, const std::string& 
       ->check(DiscoveryServerValidator());
   CLI11_PARSE(app, argc, argv);
   try {
-    const config::Fleet fleet = config::LoadFleet(config::ConfigPath(config_dir, "vehicles.yaml"));
     auto options = load_options(config::Settings::Load(config::ConfigPath(config_dir, settings_file)));
+    // The fleet as every process loads it (fleet_file of its settings; plant_sim/main.cpp too).
+    const config::Fleet fleet = config::LoadFleet(config::ConfigPath(config_dir, options.fleet_file));
     if (!state_dir.empty()) {
       options.state_dir = state_dir;
     } else if (options.state_dir.empty()) {

@@ -36,6 +36,8 @@ struct NodeOptions {
   double startup_settle_s = 0.5;
   /// Folder of journal.log; empty: journal::DefaultStateDir.
   std::string state_dir;
+  /// Fleet file within the config folder (key fleet_file, declared once for every process).
+  std::string fleet_file = "vehicles.yaml";
 };
 
 /// Reads NodeOptions from executor.yaml, checked against config::ExecutorScheme() (unknown

@@ -39,6 +39,7 @@ struct NodeOptions {
   int worker_threads = 2;          ///< concurrent solves (requests for different vehicles)
   double startup_settle_s = 1.0;   ///< wall time to collect earlier reports before serving
   std::string state_dir;           ///< folder of journal.log; empty: journal::DefaultStateDir
+  std::string fleet_file = "vehicles.yaml";  ///< in the config folder (key fleet_file, as every process)
   ServiceOptions service;
   planner::PlannerOptions planner;
 };
