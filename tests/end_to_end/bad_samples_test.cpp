@@ -85,7 +85,7 @@ TEST(EndToEnd, BadRequestsAndCommandsAreAnsweredWithReasons) {
   RawWriter requests(RawOptions(system), "retarget/request", "retarget::msg::RetargetRequest", "request_writer");
   RawWriter commands(RawOptions(system), "retarget/command", "retarget::msg::TorqueCommand", "command_writer");
   WaitMatched(requests, 1);  // the planner
-  WaitMatched(commands, 1);  // the plant
+  WaitMatched(commands, 3);  // the plant (not durable: it must be matched), the planner, the test
 
   struct RequestCase {
     msg::RetargetRequest request;
@@ -132,7 +132,7 @@ TEST(EndToEnd, BadRequestsAndCommandsAreAnsweredWithReasons) {
       {kLongId + "-intruder", kLongId, msg::CommandRefusal::REFUSAL_BAD_VEHICLE_ID,
        "refused (bad_vehicle_id): vehicle id of 73 characters, more than the IDL bound of 64"},
       {"sc-d", "sc-d", msg::CommandRefusal::REFUSAL_TORQUE_BEYOND_LIMIT,
-       "refused (torque_beyond_limit): segment 0: |u1| and |u2| must be <= 1"},
+       "refused (torque_beyond_limit): segment 0: u1 = 2 is beyond the torque limit"},
   };
   const auto before = system.WaitTelemetry(kLongId, -1.0, 10s);
   ASSERT_TRUE(before) << system.Describe();

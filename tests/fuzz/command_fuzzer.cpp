@@ -14,7 +14,12 @@ using namespace retarget;
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::optional<msg::TorqueCommand> m = fuzz::Deserialize<msg::TorqueCommand>(data, size);
   if (!m) return 0;
-  if (!dds::ReceivedSampleProblem(*m, dds::ReceivedVehicleIdLength()).empty()) return 0;
+  const msg::CommandRefusal reader_kind = dds::CommandProblem(*m).first;
+  const bool content_problem =
+      reader_kind != msg::CommandRefusal::REFUSAL_NONE && reader_kind != msg::CommandRefusal::REFUSAL_BAD_VEHICLE_ID;
+  // plant_sim_node answers a command whose segments or target the reader refuses through the
+  // plant's own checks (their reason is more precise): they must refuse it too.
+  if (!content_problem && !dds::ReceivedSampleProblem(*m, dds::ReceivedVehicleIdLength()).empty()) return 0;
   sim::Command c;
   c.vehicle_id = m->vehicle_id().to_string();
   c.command_id = m->command_id();
@@ -26,7 +31,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   sim::PlantSimulation plant(settings.integrator, settings.limits);
   for (const config::VehicleConfig& v : fuzz::DefaultFleet().vehicles) plant.AddVehicle(v.id, v.vehicle, v.initial_state);
   const sim::CommandOutcome outcome = plant.HandleCommand(c, 0.0);
-  (void)outcome;
+  if (content_problem && outcome.accepted()) {
+    fuzz::Finding("the plant accepted a command the reader refuses: " + dds::CommandProblem(*m).second);
+  }
   plant.AdvanceTo(0.05);
   for (std::size_t i = 0; i < plant.size(); ++i) plant.Sample(i);
   return 0;

@@ -54,6 +54,7 @@ inline msg::TorqueCommand ProbeCommand(const std::string& vehicle, int id) {
   command.vehicle_id(vehicle);
   command.command_id(static_cast<unsigned long long>(id));
   command.request_id(static_cast<unsigned long long>(100 + id));
+  command.target_distance(100.0);  // a valid command: readers drop invalid samples
   std::vector<msg::TorqueSegment> segments(3);
   for (int j = 0; j < 3; ++j) {
     segments[j].start_time(10.0 * id + j);

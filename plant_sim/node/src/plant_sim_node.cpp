@@ -243,8 +243,16 @@ void PlantSimNode::ApplyCommand(const msg::TorqueCommand& m, double sim_now) {
 void PlantSimNode::RefuseInvalidCommands() {
   for (const InvalidCommand& bad : invalid_commands_.PopAll()) {
     const msg::TorqueCommand& m = bad.command;
-    msg::CommandRefusal kind = dds::CommandProblem(m).first;
-    // Only the reader saw what is wrong (a vehicle id cut on receipt): the id is the fault.
+    // The vehicle id first (cut on receipt, empty, unprintable: the reason says "vehicle id ...").
+    const bool id_problem = bad.problem.rfind("vehicle id", 0) == 0;
+    msg::CommandRefusal kind = id_problem ? msg::CommandRefusal::REFUSAL_BAD_VEHICLE_ID : dds::CommandProblem(m).first;
+    if (kind != msg::CommandRefusal::REFUSAL_NONE && kind != msg::CommandRefusal::REFUSAL_BAD_VEHICLE_ID) {
+      // A segment or target the plant's own checks refuse as well, with the same kind and a
+      // more precise reason (the limit, the times): they answer it (the command fuzzer checks
+      // that they refuse every command CommandProblem refuses).
+      ApplyCommand(m, sim_time_.load());
+      continue;
+    }
     if (kind == msg::CommandRefusal::REFUSAL_NONE) kind = msg::CommandRefusal::REFUSAL_BAD_VEHICLE_ID;
     ++commands_refused_;
     const std::string vehicle_id(m.vehicle_id());
