@@ -88,6 +88,7 @@ std::unique_ptr<dds::Participant> BusOptions::Connect(const std::string& name) c
   options.profiles_file = dds::ProfilesFileIn(config_dir);
   options.name = name;
   options.discovery_servers = discovery_servers;
+  options.lease_duration_s = dds::kCliLeaseDurationS;  // README "Many CLIs at once"
   if (secure) {
     options.security_dir = security_dir;
     options.security_identity = identity;

@@ -143,6 +143,16 @@ ParticipantCore::ParticipantCore(const ParticipantOptions& options) : domain_id_
   }
   if (!options.name.empty()) qos.name(options.name);
   if (!options.discovery_servers.empty()) UseDiscoveryServers(options.discovery_servers, qos);
+  if (options.lease_duration_s) {
+    auto& discovery = qos.wire_protocol().builtin.discovery_config;
+    const double announce_s = discovery.leaseDuration_announcementperiod.seconds +
+                              discovery.leaseDuration_announcementperiod.nanosec * 1e-9;
+    if (!(*options.lease_duration_s > announce_s && *options.lease_duration_s <= 1e6)) {
+      throw DdsError("lease duration " + std::to_string(*options.lease_duration_s) +
+                     " s: must exceed the announcement period and be <= 1e6 s");
+    }
+    discovery.leaseDuration = eprosima::fastrtps::Duration_t(*options.lease_duration_s);
+  }
   // DDS Security: every file checked first (an error names it), then the builtin plugins
   // switched on. There is no path from a security folder to an insecure participant: a
   // folder that cannot be used throws, and so does Fast DDS refusing it.

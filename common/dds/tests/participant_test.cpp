@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "retarget/dds/blocking_queue.hpp"
+#include "retarget/dds/detail/endpoints.hpp"
 #include "retarget/dds/participant.hpp"
 #include "retarget/dds/reader.hpp"
 #include "retarget/dds/writer.hpp"
@@ -65,6 +66,20 @@ std::vector<T> Collect(Reader<T>& reader, std::size_t count, std::chrono::millis
 }
 
 // ------------------------------------------------------------------- set-up errors
+
+TEST(Participant, TheLeaseDurationOptionReplacesTheProfilesAndIsChecked) {
+  // The CLI announces kCliLeaseDurationS (README "Many CLIs at once"); the processes keep the
+  // profile's 4 s.
+  ParticipantOptions options = TestOptions();
+  options.lease_duration_s = kCliLeaseDurationS;
+  Participant cli(options);
+  EXPECT_EQ(cli.core()->participant()->get_qos().wire_protocol().builtin.discovery_config.leaseDuration.seconds, 300);
+  Participant process(TestOptions());
+  EXPECT_EQ(process.core()->participant()->get_qos().wire_protocol().builtin.discovery_config.leaseDuration.seconds, 4);
+  ParticipantOptions too_short = TestOptions();
+  too_short.lease_duration_s = 0.5;  // not above the 1 s announcement period
+  EXPECT_THROW(Participant{too_short}, DdsError);
+}
 
 TEST(ParticipantErrors, DomainIdOutOfRange) {
   ParticipantOptions options = TestOptions();

@@ -16,6 +16,7 @@
 /// @endcode
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "retarget/dds/errors.hpp"
@@ -73,7 +74,16 @@ struct ParticipantOptions {
   /// discovery CLIENT of every listed server (several: redundancy) and sends no multicast.
   /// Empty: the profile's discovery (SIMPLE multicast by default). See ParseDiscoveryServers.
   std::string discovery_servers;
+  /// Liveliness lease this participant announces, seconds (> its 1 s announcement period),
+  /// replacing the profile's 4 s; unset: the profile's. Peers check a participant's lease
+  /// once per lease; `retarget` CLIs announce kCliLeaseDurationS (README, "Many CLIs at once").
+  std::optional<double> lease_duration_s;
 };
+
+/// The lease the CLI announces: a peer first checks it this long after discovering the CLI,
+/// so a CLI that exits before (every normal run) is removed by its goodbye alone, never while
+/// the peer's lease check for it runs (Fast DDS 2.9.1's PDP.cpp:1140 assertion race).
+inline constexpr double kCliLeaseDurationS = 300.0;
 
 namespace detail {
 class ParticipantCore;
