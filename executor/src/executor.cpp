@@ -399,19 +399,25 @@ Outputs Executor::FollowPlannerStatus(const PlannerStatus& p, double wall_time) 
   if (track.execution && track.execution->request_id == p.request_id) return out;
   NoteAdmission(p.vehicle_id, p.admission_seq, p.request_id);
   if (p.admission_seq < track.newest_seq) {
-    StatusUpdate s;
-    s.vehicle_id = p.vehicle_id;
-    s.request_id = p.request_id;
-    s.admission_seq = p.admission_seq;
-    s.superseded_by = track.newest_request_id;
-    s.state = RequestState::kAborted;
-    s.reason = "superseded by a newer request of " + p.vehicle_id + " (admitted later); not flown";
-    out.statuses.push_back(Finish(p.vehicle_id, track, s));
+    out.statuses.push_back(NotFlown(p.vehicle_id, track, p.request_id, p.admission_seq, 0.0));
     SyncJournal();
     return out;
   }
   track.awaiting_schedule.emplace(p.request_id, std::make_pair(p.admission_seq, wall_time));
   return out;
+}
+
+StatusUpdate Executor::NotFlown(const std::string& vehicle_id, VehicleTrack& track, std::uint64_t request_id,
+                                std::uint64_t admission_seq, double planned_time) {
+  StatusUpdate s;
+  s.vehicle_id = vehicle_id;
+  s.request_id = request_id;
+  s.admission_seq = admission_seq;
+  s.superseded_by = track.newest_request_id;
+  s.state = RequestState::kAborted;
+  s.planned_time = planned_time;
+  s.reason = "superseded by a newer request of " + vehicle_id + " (admitted later); not flown";
+  return Finish(vehicle_id, track, s);
 }
 
 Outputs Executor::OnSchedule(const Schedule& schedule, double wall_time) {
@@ -440,15 +446,8 @@ Outputs Executor::OnSchedule(const Schedule& schedule, double wall_time) {
   NoteAdmission(schedule.vehicle_id, schedule.admission_seq, schedule.request_id);
   if (schedule.admission_seq < track.newest_seq) {
     // Solved for an older request than one already admitted: never flown.
-    StatusUpdate s;
-    s.vehicle_id = schedule.vehicle_id;
-    s.request_id = schedule.request_id;
-    s.admission_seq = schedule.admission_seq;
-    s.superseded_by = track.newest_request_id;
-    s.state = RequestState::kAborted;
-    s.planned_time = schedule.final_time;
-    s.reason = "superseded by a newer request of " + schedule.vehicle_id + " (admitted later); not flown";
-    out.statuses.push_back(Finish(schedule.vehicle_id, track, s));
+    out.statuses.push_back(
+        NotFlown(schedule.vehicle_id, track, schedule.request_id, schedule.admission_seq, schedule.final_time));
     SyncJournal();
     return out;
   }

@@ -252,6 +252,10 @@ class Executor {
   // Ends a request: remembers and journals its final state, clears the execution if it
   // was the one executing. The only way a final state is made.
   StatusUpdate Finish(const std::string& vehicle_id, VehicleTrack& track, StatusUpdate final_status);
+  // Ends a request older than the newest admission of its vehicle before it flew: aborted,
+  // superseded_by the newest.
+  StatusUpdate NotFlown(const std::string& vehicle_id, VehicleTrack& track, std::uint64_t request_id,
+                        std::uint64_t admission_seq, double planned_time);
   Outputs Preempt(const std::string& vehicle_id, VehicleTrack& track, std::uint64_t by_request_id);
   void JournalExecution(const std::string& vehicle_id, const VehicleTrack& track);
   void JournalOwnership(const std::string& vehicle_id, std::uint64_t request_id, std::uint64_t seq);
