@@ -49,7 +49,7 @@ std::string Domain() {
 
 bool Has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
-const std::vector<std::string> kSubcommands = {"plan", "sweep", "up", "request", "echo", "record", "plot"};
+const std::vector<std::string> kSubcommands = {"plan", "sweep", "up", "request", "echo", "record", "plot", "security"};
 
 TEST(CliExitCodes, HelpOfEverySubcommandShowsTheTableAndExitsZero) {
   for (const std::string& sub : kSubcommands) {
@@ -79,6 +79,10 @@ TEST(CliExitCodes, ParseErrorsOfEverySubcommandAreUsageErrors) {
   EXPECT_EQ(Retarget({"up", "--config", "/nonexistent-config-dir"}).exit_code, 2);
   EXPECT_EQ(Retarget({"plan", "--model", "C", "--psi-deg", "45", "--distance", "0.5"}).exit_code, 2);
   EXPECT_EQ(Retarget({"sweep", "--psi-deg", "30:10:5"}).exit_code, 2);
+  EXPECT_EQ(Retarget({"security"}).exit_code, 2);                                   // no action
+  EXPECT_EQ(Retarget({"security", "init"}).exit_code, 2);                           // DIR missing
+  EXPECT_EQ(Retarget({"security", "check", "/nonexistent-security-dir"}).exit_code, 2);
+  EXPECT_EQ(Retarget({"security", "add-operator", "/nonexistent-security-dir", "bob"}).exit_code, 2);
 }
 
 // The case: a 300-character vehicle id aborted `request` with SIGABRT in fastcdr.
@@ -137,6 +141,18 @@ TEST(CliExitCodes, FilesThatCannotBeWrittenOrDrawnAreEnvironmentErrors) {
 TEST(CliExitCodes, PlanOutcomes) {
   EXPECT_EQ(Retarget({"plan", "--model", "B", "--psi-deg", "30"}).exit_code, 0);
   EXPECT_EQ(Retarget({"plan", "--model", "C", "--psi-deg", "45", "--max-time-ms", "0.000001"}).exit_code, 1);
+}
+
+// `security`: an unusable folder is a negative outcome of `check`; a folder init must not
+// overwrite is an environment error.
+TEST(CliExitCodes, SecurityOutcomes) {
+  const std::string dir = retarget::test::MakeTempDir("retarget-cli-security");
+  const CliResult check = Retarget({"security", "check", dir});  // empty: no identity in it
+  EXPECT_EQ(check.exit_code, 1) << check.description;
+  std::ofstream(dir + "/notes.txt") << "not a security folder\n";
+  const CliResult init = Retarget({"security", "init", dir});
+  EXPECT_EQ(init.exit_code, 3) << init.description;
+  EXPECT_TRUE(Has(init.err, dir)) << init.err;
 }
 
 // A config with a typo: the planner refuses to start, naming file, line and key, and `up`
