@@ -9,6 +9,11 @@ target_link_libraries(retarget_config PUBLIC retarget_core PRIVATE yaml-cpp)
 add_executable(retarget_settings_reference tools/settings_reference.cpp)
 target_link_libraries(retarget_settings_reference PRIVATE retarget_config)
 
+# retarget_log: the processes' log (spdlog): timestamp, level, process name; --log-level.
+add_library(retarget_log src/log.cpp)
+target_include_directories(retarget_log PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(retarget_log PUBLIC spdlog::spdlog)
+
 # retarget_journal: the durable journal of the planner and the executor (docs/PROTOCOL.md).
 add_library(retarget_journal src/journal.cpp)
 target_include_directories(retarget_journal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -41,6 +41,9 @@ schedule_timeout_s: 5.0
 # Folder of the executor's durable state; "" = a per-user default ($RETARGET_STATE_DIR or
 # ~/.local/state/retarget). The option --state-dir overrides it.
 state_dir: ""
+# DDS Security: the folder made by `retarget security init` (relative: to this config
+# folder); "" = no security. The option --security DIR overrides it (docs/SECURITY.md).
+security_dir: ""
 retention:
   # Finished requests remembered per vehicle; the oldest are dropped beyond this.
   max_records: 64

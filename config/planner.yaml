@@ -30,6 +30,9 @@ solver:
 # Folder of the planner's durable state; "" = a per-user default ($RETARGET_STATE_DIR or
 # ~/.local/state/retarget). The option --state-dir overrides it.
 state_dir: ""
+# DDS Security: the folder made by `retarget security init` (relative: to this config
+# folder); "" = no security. The option --security DIR overrides it (docs/SECURITY.md).
+security_dir: ""
 retention:
   # Requests remembered per vehicle (for duplicates and restarts); the oldest answered ones
   # are dropped beyond this.

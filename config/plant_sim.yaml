@@ -42,3 +42,7 @@ run:
 # initial states). Declared once for every process: planner.yaml, executor.yaml and
 # plant_sim.yaml must name the same file.
 fleet_file: vehicles.yaml
+
+# DDS Security: the folder made by `retarget security init` (relative: to this config
+# folder); "" = no security. The option --security DIR overrides it (docs/SECURITY.md).
+security_dir: ""

@@ -4,6 +4,7 @@
 //   plant_sim [--domain-id N] [--config DIR] [--duration S] [--real-time-factor X]
 //             [--telemetry-rate-hz F] [--as-fast-as-possible] [--security DIR]
 #include "retarget/common/config.hpp"
+#include "retarget/common/log.hpp"
 #include "retarget/dds/node_main.hpp"  // DiscoveryServerValidator
 #include "retarget/dds/participant.hpp"
 #include "retarget/dds/process.hpp"
@@ -49,12 +50,15 @@ int Main(int argc, char** argv) {
   std::string security_dir;
   app.add_option("--security", security_dir,
                  "DDS Security: the folder made by `retarget security init`; the plant authenticates as its "
-                 "'plant_sim' identity (docs/SECURITY.md). Default: no security");
+                 "'plant_sim' identity (docs/SECURITY.md). Default: security_dir in plant_sim.yaml, else no security");
   std::string discovery_servers;
   app.add_option("--discovery-server", discovery_servers,
                  "Fast DDS Discovery Server instead of multicast: HOST:PORT[,HOST:PORT] (the i-th runs `fastdds discovery -i i`; several for redundancy)")
       ->check(dds::DiscoveryServerValidator());
+  std::string log_level = "info";
+  dds::AddLogLevelOption(app, log_level);
   CLI11_PARSE(app, argc, argv);
+  log::Init("plant_sim", log_level);
 
   try {
     const std::string settings_file = config::ConfigPath(config_dir, "plant_sim.yaml");
@@ -70,8 +74,9 @@ int Main(int argc, char** argv) {
     participant_options.profiles_file = dds::ProfilesFileIn(config_dir);
     participant_options.name = "plant_sim";
     participant_options.discovery_servers = discovery_servers;
-    if (app.count("--security") > 0) {  // also when given empty: an error, never no security
-      participant_options.security_dir = security_dir;
+    if (const auto dir =
+            dds::SecurityDirFor(app.count("--security") > 0, security_dir, settings.security_dir, config_dir)) {
+      participant_options.security_dir = *dir;
       participant_options.security_identity = "plant_sim";
     }
     dds::Participant participant(participant_options);
@@ -86,16 +91,13 @@ int Main(int argc, char** argv) {
     node.Stop();
 
     const plant_sim_node::NodeCounters c = node.counters();
-    std::printf("plant_sim: stopped at simulation time %.6f: %llu telemetry samples, %llu commands "
-                "accepted, %llu refused, %llu late samples, %llu vehicle faults\n",
-                node.sim_time(), static_cast<unsigned long long>(c.telemetry_samples),
-                static_cast<unsigned long long>(c.commands_accepted),
-                static_cast<unsigned long long>(c.commands_refused),
-                static_cast<unsigned long long>(c.late_samples),
-                static_cast<unsigned long long>(c.vehicle_faults));
+    log::Info("stopped at simulation time {:.6f}: {} telemetry samples, {} commands accepted, {} refused, {} late "
+              "samples, {} vehicle faults",
+              node.sim_time(), c.telemetry_samples, c.commands_accepted, c.commands_refused, c.late_samples,
+              c.vehicle_faults);
     return node.failed() ? 1 : 0;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "plant_sim: %s\n", e.what());
+    log::Error("{}", e.what());
     return 1;
   }
 }

@@ -13,7 +13,7 @@ add_library(retarget_dds STATIC
   src/process.cpp
   src/security.cpp)
 target_include_directories(retarget_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(retarget_dds PUBLIC retarget_idl retarget_core retarget_config retarget_journal fastrtps fastcdr Threads::Threads)
+target_link_libraries(retarget_dds PUBLIC retarget_idl retarget_core retarget_config retarget_journal retarget_log fastrtps fastcdr Threads::Threads)
 # The security files are checked with OpenSSL (the library Fast DDS's security plugins use).
 find_package(OpenSSL REQUIRED)
 target_link_libraries(retarget_dds PRIVATE OpenSSL::Crypto)

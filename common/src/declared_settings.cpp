@@ -4,6 +4,18 @@
 
 namespace retarget::config {
 
+namespace {
+
+// Each process's settings file declares it: the same meaning, the role's identity.
+SettingsScheme& SecurityDir(SettingsScheme& scheme, const std::string& role) {
+  return scheme.String("security_dir", "", true,
+                       "DDS Security: the folder made by `retarget security init` (a relative path is taken from "
+                       "the config folder); the process authenticates as its '" + role +
+                           "' identity (docs/SECURITY.md). Empty: no security. --security DIR overrides it.");
+}
+
+}  // namespace
+
 // Units: "time unit" is the vehicles' time unit (the paper's nondimensional unit for its
 // constants, s for SI ones); "s" is wall-clock seconds.
 
@@ -22,7 +34,7 @@ SettingsScheme& WithFleetFile(SettingsScheme& scheme) {
 }  // namespace
 
 const SettingsScheme& PlannerScheme() {
-  static const SettingsScheme scheme = WithFleetFile(
+  static const SettingsScheme scheme = SecurityDir(WithFleetFile(
       SettingsScheme("planner.yaml", "Settings of the planner process (`planner --config DIR` reads DIR/planner.yaml).")
           .Integer("worker_threads", 2, 1, 64, "threads", "Solves that may run at once (requests for different vehicles).")
           .Number("startup_settle_s", 1.0, AtLeast(0), AtMost(60), "s",
@@ -49,12 +61,13 @@ const SettingsScheme& PlannerScheme() {
                   "Folder of the planner's durable state (request journal); empty: a per-user default.")
           .Integer("retention.max_records", 64, 1, 1000000, "records per vehicle",
                    "Requests remembered per vehicle (for duplicates and restarts); the oldest answered ones are "
-                   "dropped beyond this."));
+                   "dropped beyond this.")),
+      "planner");
   return scheme;
 }
 
 const SettingsScheme& ExecutorScheme() {
-  static const SettingsScheme scheme = WithFleetFile(
+  static const SettingsScheme scheme = SecurityDir(WithFleetFile(
       SettingsScheme("executor.yaml",
                      "Settings of the executor process (`executor --config DIR` reads DIR/executor.yaml).")
           .Number("lead_time", 0.2, Above(0), AtMost(1e3), "time unit",
@@ -95,12 +108,13 @@ const SettingsScheme& ExecutorScheme() {
           .String("state_dir", "", true,
                   "Folder of the executor's durable state; empty: a per-user default.")
           .Integer("retention.max_records", 64, 8, 1000000, "records per vehicle",
-                   "Finished requests remembered per vehicle; the oldest are dropped beyond this."));
+                   "Finished requests remembered per vehicle; the oldest are dropped beyond this.")),
+      "executor");
   return scheme;
 }
 
 const SettingsScheme& PlantSimScheme() {
-  static const SettingsScheme scheme = WithFleetFile(
+  static const SettingsScheme scheme = SecurityDir(WithFleetFile(
       SettingsScheme("plant_sim.yaml",
                      "Plant simulator settings (`plant_sim --config DIR` reads DIR/plant_sim.yaml). The options "
                      "--real-time-factor, --telemetry-rate-hz, --as-fast-as-possible and --duration override "
@@ -130,7 +144,8 @@ const SettingsScheme& PlantSimScheme() {
                   "A command whose last segment ends later than now + max_horizon is refused: it was almost "
                   "certainly written in another time base (e.g. wall-clock seconds).")
           .Number("run.duration_s", 0.0, AtLeast(0), kNoUpperBound, "s",
-                  "Wall seconds after which the process exits by itself; 0 = until SIGINT/SIGTERM."));
+                  "Wall seconds after which the process exits by itself; 0 = until SIGINT/SIGTERM.")),
+      "plant_sim");
   return scheme;
 }
 

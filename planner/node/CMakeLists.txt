@@ -1,7 +1,7 @@
 # The planner process: request handling (DDS-free, unit-tested) and its DDS node.
 add_library(retarget_planner_service src/planner_service.cpp)
 target_include_directories(retarget_planner_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(retarget_planner_service PUBLIC retarget_planner retarget_config retarget_core retarget_journal)
+target_link_libraries(retarget_planner_service PUBLIC retarget_planner retarget_config retarget_core retarget_journal retarget_log)
 
 if(BUILD_TESTING)
   add_executable(retarget_planner_service_test tests/planner_service_test.cpp)

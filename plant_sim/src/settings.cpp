@@ -30,6 +30,7 @@ PlantSimSettings LoadPlantSimSettings(const config::SettingValues& v) {
 
   out.duration_s = v.Number("run.duration_s");
   out.fleet_file = v.String("fleet_file");
+  out.security_dir = v.String("security_dir");
 
   // Whatever the declared bounds let through must also satisfy the simulator itself.
   std::string error;

@@ -19,6 +19,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <regex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -224,13 +225,38 @@ TEST(PlantSimProcess, ExitsByItselfAfterItsDuration) {
   EXPECT_NE(sim.ReadStdout().find("plant_sim: stopped"), std::string::npos) << sim.Describe();
 }
 
+// The log (spdlog): timestamp, level and process name on each line; --log-level filters it;
+// an unknown level is a usage error.
+TEST(PlantSimProcess, LogsWithTimestampLevelAndNameAtTheChosenLevel) {
+  const int domain = test::UniqueDomainId(RETARGET_TEST_NAME);
+  test::ChildProcess info = StartPlantSim(domain, "0.5");
+  ASSERT_TRUE(info.WaitForExit(seconds(20))) << info.Describe();
+  const std::regex line(R"((^|\n)\d{4}-\d{2}-\d{2}T\d{2}:\d{2}:\d{2}\.\d{3} info plant_sim: ready: 4 vehicles)");
+  EXPECT_TRUE(std::regex_search(info.ReadStdout(), line)) << info.Describe();
+
+  test::ChildProcess quiet({RETARGET_PROCESS_PLANT_SIM, "--domain-id", std::to_string(domain), "--config",
+                            RETARGET_TEST_CONFIG_DIR, "--duration", "0.5", "--log-level", "warn"});
+  const auto quiet_status = quiet.WaitForExit(seconds(20));
+  ASSERT_TRUE(quiet_status) << quiet.Describe();
+  EXPECT_TRUE(quiet_status->Succeeded()) << quiet.Describe();
+  EXPECT_EQ(quiet.ReadStdout().find("ready"), std::string::npos) << quiet.Describe();
+  EXPECT_EQ(quiet.ReadStdout().find("stopped"), std::string::npos) << quiet.Describe();
+
+  test::ChildProcess loud({RETARGET_PROCESS_PLANT_SIM, "--log-level", "loud", "--duration", "0.5"});
+  const auto loud_status = loud.WaitForExit(seconds(20));
+  ASSERT_TRUE(loud_status) << loud.Describe();
+  EXPECT_FALSE(loud_status->Succeeded()) << loud.Describe();
+  EXPECT_NE(loud.ReadStderr().find("--log-level"), std::string::npos) << loud.Describe();
+}
+
 TEST(PlantSimProcess, BadConfigIsAClearErrorNotACrash) {
   test::ChildProcess sim({RETARGET_PROCESS_PLANT_SIM, "--config", "/nonexistent-config-dir", "--duration", "5"});
   const std::optional<test::ExitStatus> status = sim.WaitForExit(seconds(10));
   ASSERT_TRUE(status) << sim.Describe();
   EXPECT_TRUE(status->exited);
   EXPECT_EQ(status->exit_code, 1);
-  EXPECT_NE(sim.ReadStderr().find("/nonexistent-config-dir/plant_sim.yaml: cannot open file"), std::string::npos)
+  EXPECT_NE(sim.ReadStderr().find(" error plant_sim: /nonexistent-config-dir/plant_sim.yaml: cannot open file"),
+            std::string::npos)
       << sim.Describe();
 }
 

@@ -290,10 +290,25 @@ struct Environment {
     std::fprintf(stderr, "security.system: WEAKENED ON PURPOSE (%s): some tests must fail\n", w.c_str());
   }
 
+  // The executor takes its security folder from the settings key security_dir (a path
+  // relative to the config folder), the others from --security: both ways are exercised by
+  // every test below.
   std::unique_ptr<test::ChildProcess> Start(const std::string& name, const std::string& binary) {
     std::vector<std::string> argv{binary, "--domain-id", std::to_string(domain), "--config", config, "--duration", "200"};
     if (name != "plant_sim") argv.insert(argv.end(), {"--state-dir", state + "/" + name});
-    if (!Weakened("insecure")) argv.insert(argv.end(), {"--security", pki});
+    if (!Weakened("insecure")) {
+      if (name == "executor") {
+        const std::string relative = std::filesystem::relative(pki, config).string();
+        const std::string yaml = config + "/executor.yaml";
+        std::string text = test::ReadFile(yaml);
+        const std::string key = "\nsecurity_dir: \"\"\n";
+        if (text.find(key) == std::string::npos) throw std::runtime_error("no empty security_dir in " + yaml);
+        text.replace(text.find(key), key.size(), "\nsecurity_dir: \"" + relative + "\"\n");
+        WriteFile(yaml, text);
+      } else {
+        argv.insert(argv.end(), {"--security", pki});
+      }
+    }
     auto child = std::make_unique<test::ChildProcess>(argv);
     if (!child->WaitForStdout(name + ": ready", 30s)) throw std::runtime_error(name + " not ready\n" + child->Describe());
     return child;
@@ -347,6 +362,30 @@ class SecureSystem : public ::testing::Test {
         << "the plant received forged command " << command_id << " (it reported on it)";
   }
 };
+
+// The settings key names a folder that is not there: the process stops with an error naming
+// the folder, never starts without security.
+TEST(SecuritySettings, AMissingSecurityDirInTheSettingsIsAnErrorNamingIt) {
+  const std::string config = test::MakeTempDir("retarget-security-missing");
+  for (const char* file : {"vehicles.yaml", "executor.yaml", "dds_profiles.xml"}) {
+    CopyFile(std::string(RETARGET_TEST_CONFIG_DIR) + "/" + file, config + "/" + file);
+  }
+  const std::string yaml = config + "/executor.yaml";
+  std::string text = test::ReadFile(yaml);
+  const std::string key = "\nsecurity_dir: \"\"\n";
+  ASSERT_NE(text.find(key), std::string::npos) << yaml;
+  text.replace(text.find(key), key.size(), "\nsecurity_dir: no-such-pki\n");
+  WriteFile(yaml, text);
+  const int domain = test::UniqueDomainId(RETARGET_TEST_NAME);
+  const Outcome o = RunToCompletion({RETARGET_PROCESS_EXECUTOR, "--domain-id", std::to_string(domain), "--config", config,
+                                     "--state-dir", config + "/state", "--duration", "5"},
+                                    std::chrono::seconds(30));
+  EXPECT_EQ(o.code(), 1) << o.describe;
+  EXPECT_NE(o.err.find(config + "/no-such-pki"), std::string::npos) << o.describe;
+  EXPECT_EQ(o.out.find("executor: ready"), std::string::npos) << o.describe;
+  std::error_code ignored;
+  std::filesystem::remove_all(config, ignored);
+}
 
 TEST_F(SecureSystem, ASecureNominalRetargetCompletes) {
   Client& c = *g_env->client;

@@ -1,5 +1,6 @@
 #include "retarget/executor_node/executor_node.hpp"
 
+#include "retarget/common/log.hpp"
 #include "retarget/dds/convert.hpp"
 #include "retarget/dds/process.hpp"
 
@@ -109,9 +110,7 @@ void ExecutorNode::Publish(executor::Outputs outputs) {
     m.pointing_error_rad(u.pointing_error_rad);
     m.replan_count(u.replan_count);
     status_.Write(m);
-    std::printf("executor: %s request %llu: %s: %s\n", u.vehicle_id.c_str(),
-                static_cast<unsigned long long>(u.request_id), executor::RequestStateName(u.state),
-                u.reason.c_str());
+    log::Info("{} request {}: {}: {}", u.vehicle_id, u.request_id, executor::RequestStateName(u.state), u.reason);
   }
   std::fflush(stdout);
 }
@@ -158,8 +157,7 @@ void ExecutorNode::Run(const std::function<bool()>& keep_running) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   Publish(executor_.Recover(dds::WallClockSeconds()));
-  std::printf("executor: ready (journal %s)\n", journal_.path().c_str());
-  std::fflush(stdout);
+  log::Info("ready (journal {})", journal_.path());
   const auto period = std::chrono::duration<double>(options_.loop_period_s);
   while (keep_running()) {
     const auto next = std::chrono::steady_clock::now() + period;

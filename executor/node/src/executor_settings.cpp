@@ -26,6 +26,7 @@ NodeOptions NodeOptionsFrom(const config::SettingValues& v) {
   e.schedule_timeout_s = v.Number("schedule_timeout_s");
   o.state_dir = v.String("state_dir");
   o.fleet_file = v.String("fleet_file");
+  o.security_dir = v.String("security_dir");
   e.records_per_vehicle = v.Integer("retention.max_records");
   std::string error;
   if (!e.IsValid(&error)) throw config::ConfigError(v.origin() + ": " + error);

@@ -1,5 +1,6 @@
 #include "retarget/planner_node/planner_node.hpp"
 
+#include "retarget/common/log.hpp"
 #include "retarget/dds/convert.hpp"
 #include "retarget/dds/process.hpp"
 
@@ -102,8 +103,8 @@ PlannerNode::PlannerNode(dds::Participant& participant, config::Fleet fleet, Nod
     fault_solve_delay_min_s_ = fault_solve_delay_max_s_ = std::strtod(delay, &end);
     if (end && *end == ':') fault_solve_delay_max_s_ = std::strtod(end + 1, nullptr);
     fault_solve_delay_max_s_ = std::max(fault_solve_delay_max_s_, fault_solve_delay_min_s_);
-    std::fprintf(stderr, "planner: fault injection: every solve waits %g to %g s first\n", fault_solve_delay_min_s_,
-                 fault_solve_delay_max_s_);
+    log::Warn("fault injection: every solve waits {:g} to {:g} s first", fault_solve_delay_min_s_,
+              fault_solve_delay_max_s_);
   }
 }
 
@@ -207,8 +208,7 @@ void PlannerNode::Run(const std::function<bool()>& keep_running) {
   for (int i = 0; i < options_.worker_threads; ++i) {
     workers_.emplace_back([this] { Worker(); });
   }
-  std::printf("planner: ready (%d worker threads, journal %s)\n", options_.worker_threads, journal_.path().c_str());
-  std::fflush(stdout);
+  log::Info("ready ({} worker threads, journal {})", options_.worker_threads, journal_.path());
   auto next_tick = std::chrono::steady_clock::now();
   while (keep_running()) {
     std::vector<Request> batch;

@@ -1,5 +1,7 @@
 #include "retarget/planner_node/planner_service.hpp"
 
+#include "retarget/common/log.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -210,7 +212,7 @@ std::vector<Publication> PlannerService::Recover() {
       ++damaged;
     }
   }
-  if (damaged > 0) std::fprintf(stderr, "planner: %zu damaged journal records skipped\n", damaged);
+  if (damaged > 0) log::Warn("{} damaged journal records skipped", damaged);
   // The last few final states of each vehicle again, in the order they were made (the
   // newest finals are the ones a crash may have kept off the wire), then the queue.
   for (const auto& [vehicle, ids] : finalized) {
@@ -340,9 +342,8 @@ std::optional<Publication> PlannerService::AdmitOne(const Request& request) {
       // A replay of the executor's durable re-plan history (the request it served was
       // forgotten long ago): nobody waits for it; answering would give the re-plan id a
       // second final state. An executor really waiting times out (replan_timeout_s).
-      std::fprintf(stderr, "planner: ignored re-plan %llu of %s: request %llu is not remembered\n",
-                   static_cast<unsigned long long>(request.request_id), request.vehicle_id.c_str(),
-                   static_cast<unsigned long long>(request.replaces_request_id));
+      log::Warn("ignored re-plan {} of {}: request {} is not remembered", request.request_id, request.vehicle_id,
+                request.replaces_request_id);
       return std::nullopt;
     }
     r.seq = op->second.seq;

@@ -14,6 +14,7 @@ NodeOptions NodeOptionsFrom(const config::SettingValues& v) {
   o.service.rest_rate_tolerance = v.Number("rest_rate_tolerance");
   o.state_dir = v.String("state_dir");
   o.fleet_file = v.String("fleet_file");
+  o.security_dir = v.String("security_dir");
   o.service.records_per_vehicle = v.Integer("retention.max_records");
   o.planner.max_solve_time_ms = v.Number("solver.max_solve_time_ms");
   o.planner.boundary_tolerance = v.Number("solver.boundary_tolerance");

@@ -1,5 +1,6 @@
 #include "retarget/plant_sim_node/plant_sim_node.hpp"
 
+#include "retarget/common/log.hpp"
 #include "retarget/dds/convert.hpp"
 #include "retarget/dds/process.hpp"
 
@@ -43,10 +44,9 @@ dds::WriterOptions TelemetryWriterOptions(const sim::PlantSimSettings& settings)
     const double wall_period_s = 1.0 / (settings.telemetry_rate_hz * settings.real_time_factor);
     options.deadline_s = std::min(1.5 * wall_period_s, kReaderProfileDeadlineS);
     if (wall_period_s > kReaderProfileDeadlineS) {
-      std::fprintf(stderr,
-                   "plant_sim: warning: telemetry every %g wall seconds is slower than the %g s deadline "
-                   "readers request: they will report telemetry lost\n",
-                   wall_period_s, kReaderProfileDeadlineS);
+      log::Warn("telemetry every {:g} wall seconds is slower than the {:g} s deadline readers request: they will "
+                "report telemetry lost",
+                wall_period_s, kReaderProfileDeadlineS);
     }
   }
   return options;
@@ -149,7 +149,7 @@ void PlantSimNode::Start() {
     try {
       Run([this] { return !stop_requested_.load(); });
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "plant_sim: loop stopped on an error: %s\n", e.what());
+      log::Error("loop stopped on an error: {}", e.what());
       failed_ = true;
       dds::RequestShutdown();
     }
@@ -176,9 +176,8 @@ void PlantSimNode::Run(const std::function<bool()>& keep_running) {
   const double rtf = settings_.real_time_factor;
   const bool paced = !settings_.as_fast_as_possible;
   AdvanceAndPublish(0.0);
-  std::printf("plant_sim: ready: %zu vehicles, telemetry %g per time unit, %s\n", plant_.size(), rate,
-              paced ? ("real-time factor " + Fixed(rtf)).c_str() : "as fast as possible");
-  std::fflush(stdout);
+  log::Info("ready: {} vehicles, telemetry {:g} per time unit, {}", plant_.size(), rate,
+            paced ? "real-time factor " + Fixed(rtf) : std::string("as fast as possible"));
 
   const Clock::time_point wall_start = Clock::now();
   while (keep_running()) {
@@ -235,7 +234,7 @@ void PlantSimNode::ApplyCommand(const msg::TorqueCommand& m, double sim_now) {
   ++commands_refused_;
   const std::string reason = label + " refused (" + std::string(sim::CommandRefusalName(outcome.refusal)) +
                              "): " + outcome.reason;
-  std::fprintf(stderr, "plant_sim: %s: %s\n", command.vehicle_id.c_str(), reason.c_str());
+  log::Warn("{}: {}", command.vehicle_id, reason);
   PublishStatus(command.vehicle_id, command.request_id, command.command_id, msg::RetargetState::COMMAND_REFUSED,
                 reason, pointing_error(), ToMessage(outcome.refusal));
 }
@@ -274,8 +273,7 @@ void PlantSimNode::AdvanceAndPublish(double time) {
     ++vehicle_faults_;
     const std::size_t index = plant_.IndexOf(f.vehicle_id);
     const std::uint64_t command_id = plant_.vehicle(index).active_command_id();
-    std::fprintf(stderr, "plant_sim: %s: integration failed, vehicle stopped: %s\n", f.vehicle_id.c_str(),
-                 f.reason.c_str());
+    log::Error("{}: integration failed, vehicle stopped: {}", f.vehicle_id, f.reason);
     PublishStatus(f.vehicle_id, 0, command_id, msg::RetargetState::COMMAND_REFUSED,
                   "integration failed, vehicle stopped: " + f.reason, 0.0, msg::CommandRefusal::REFUSAL_VEHICLE_FAULTED);
   }

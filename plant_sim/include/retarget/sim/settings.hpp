@@ -30,6 +30,8 @@ struct PlantSimSettings {
   double duration_s = 0.0;
   /// Fleet file name within the config directory (key fleet_file).
   std::string fleet_file = "vehicles.yaml";
+  /// DDS Security folder (key security_dir); empty: no security.
+  std::string security_dir;
 };
 
 /// Reads the settings, checked against config::PlantSimScheme() (unknown keys, types,

@@ -18,14 +18,23 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <optional>
 #include <string>
 
 #include "retarget/common/config.hpp"
 #include "retarget/common/journal.hpp"
+#include "retarget/common/log.hpp"
 #include "retarget/dds/participant.hpp"
 #include "retarget/dds/process.hpp"
 
 namespace retarget::dds {
+
+/// Adds `--log-level LEVEL` (retarget/common/log.hpp) to a process's options.
+inline void AddLogLevelOption(CLI::App& app, std::string& level) {
+  app.add_option("--log-level", level, "log level: trace, debug, info, warn, error, off")
+      ->check(CLI::IsMember(log::LevelNames()))
+      ->capture_default_str();
+}
 
 /// CLI11 check of a `--discovery-server` value (ParseDiscoveryServers): a usage error naming it.
 inline CLI::Validator DiscoveryServerValidator() {
@@ -39,6 +48,17 @@ inline CLI::Validator DiscoveryServerValidator() {
         return std::string();
       },
       "HOST:PORT[,HOST:PORT]", "discovery server list");
+}
+
+/// The DDS Security folder a process runs with: `--security DIR` when given (also when given
+/// empty: the participant then fails with a clear error, never falls back to no security),
+/// else the settings' security_dir (relative to the config folder); nullopt: no security.
+inline std::optional<std::string> SecurityDirFor(bool flag_given, const std::string& flag_value,
+                                                 const std::string& setting, const std::string& config_dir) {
+  if (flag_given) return flag_value;
+  if (setting.empty()) return std::nullopt;
+  if (setting.front() == '/') return setting;
+  return config_dir + "/" + setting;
 }
 
 /// Runs `Node` (constructed as Node(participant, fleet, options), then Run(keep_running))
@@ -64,12 +84,15 @@ int NodeMain(int argc, char** argv, const std::string& name, const std::string& 
   std::string security_dir;
   app.add_option("--security", security_dir,
                  "DDS Security: the folder made by `retarget security init`; this process authenticates as its '" +
-                     name + "' identity (docs/SECURITY.md). Default: no security");
+                     name + "' identity (docs/SECURITY.md). Default: the settings' security_dir, else no security");
   std::string discovery_servers;
   app.add_option("--discovery-server", discovery_servers,
                  "Fast DDS Discovery Server instead of multicast: HOST:PORT[,HOST:PORT] (the i-th runs `fastdds discovery -i i`; several for redundancy)")
       ->check(DiscoveryServerValidator());
+  std::string log_level = "info";
+  AddLogLevelOption(app, log_level);
   CLI11_PARSE(app, argc, argv);
+  log::Init(name, log_level);
   try {
     auto options = load_options(config::Settings::Load(config::ConfigPath(config_dir, settings_file)));
     // The fleet as every process loads it (fleet_file of its settings; plant_sim/main.cpp too).
@@ -84,8 +107,8 @@ int NodeMain(int argc, char** argv, const std::string& name, const std::string& 
     participant_options.profiles_file = ProfilesFileIn(config_dir);
     participant_options.name = name;
     participant_options.discovery_servers = discovery_servers;
-    if (app.count("--security") > 0) {  // also when given empty: an error, never no security
-      participant_options.security_dir = security_dir;
+    if (const auto dir = SecurityDirFor(app.count("--security") > 0, security_dir, options.security_dir, config_dir)) {
+      participant_options.security_dir = *dir;
       participant_options.security_identity = name;  // the role: planner, executor
     }
     Participant participant(participant_options);
@@ -95,10 +118,10 @@ int NodeMain(int argc, char** argv, const std::string& name, const std::string& 
       return !ShutdownRequested() && (duration_s <= 0 || std::chrono::steady_clock::now() < stop_at);
     });
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
+    log::Error("{}", e.what());
     return 1;
   }
-  std::printf("%s: stopped\n", name.c_str());
+  log::Info("stopped");
   return 0;
 }
 

@@ -38,6 +38,8 @@ struct NodeOptions {
   std::string state_dir;
   /// Fleet file within the config folder (key fleet_file, declared once for every process).
   std::string fleet_file = "vehicles.yaml";
+  /// DDS Security folder (key security_dir); empty: no security.
+  std::string security_dir;
 };
 
 /// Reads NodeOptions from executor.yaml, checked against config::ExecutorScheme() (unknown

@@ -40,6 +40,7 @@ struct NodeOptions {
   double startup_settle_s = 1.0;   ///< wall time to collect earlier reports before serving
   std::string state_dir;           ///< folder of journal.log; empty: journal::DefaultStateDir
   std::string fleet_file = "vehicles.yaml";  ///< in the config folder (key fleet_file, as every process)
+  std::string security_dir;        ///< DDS Security folder (key security_dir); empty: none
   ServiceOptions service;
   planner::PlannerOptions planner;
 };
