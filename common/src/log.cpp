@@ -2,6 +2,7 @@
 
 #include <spdlog/sinks/base_sink.h>
 
+#include <cerrno>  // program_invocation_short_name (glibc)
 #include <cstdio>
 #include <memory>
 #include <mutex>
@@ -35,7 +36,7 @@ std::shared_ptr<spdlog::logger> Make(const std::string& name, spdlog::level::lev
 }
 
 std::shared_ptr<spdlog::logger>& Current() {
-  static std::shared_ptr<spdlog::logger> logger = Make("retarget", spdlog::level::info);
+  static std::shared_ptr<spdlog::logger> logger = Make(program_invocation_short_name, spdlog::level::info);
   return logger;
 }
 

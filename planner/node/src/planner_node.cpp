@@ -219,8 +219,8 @@ void PlannerNode::Run(const std::function<bool()>& keep_running) {
     for (Request& r : invalid_requests_.PopAll()) {  // rejected with the reason
       if (!config::VehicleIdProblem(r.vehicle_id).empty()) {
         // Every reader drops a status keyed by an empty or unprintable id: logged only.
-        std::fprintf(stderr, "planner: not answered (no reader takes a status for this vehicle id): request %llu of '%s': %s\n",
-                     static_cast<unsigned long long>(r.request_id), r.vehicle_id.c_str(), r.invalid_reason.c_str());
+        log::Warn("not answered (no reader takes a status for this vehicle id): request {} of '{}': {}", r.request_id,
+                  r.vehicle_id, r.invalid_reason);
         continue;
       }
       batch.push_back(std::move(r));

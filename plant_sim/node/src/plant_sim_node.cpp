@@ -259,11 +259,10 @@ void PlantSimNode::RefuseInvalidCommands() {
                                std::string(dds::ToString(kind)) + "): " + bad.problem;
     if (!config::VehicleIdProblem(vehicle_id).empty()) {
       // Every reader drops a status keyed by an empty or unprintable id: logged and counted only.
-      std::fprintf(stderr, "plant_sim: not answered (no reader takes a status for this vehicle id): '%s': %s\n",
-                   vehicle_id.c_str(), reason.c_str());
+      log::Warn("not answered (no reader takes a status for this vehicle id): '{}': {}", vehicle_id, reason);
       continue;
     }
-    std::fprintf(stderr, "plant_sim: %s: %s\n", vehicle_id.c_str(), reason.c_str());
+    log::Warn("{}: {}", vehicle_id, reason);
     PublishStatus(vehicle_id, m.request_id(), m.command_id(), msg::RetargetState::COMMAND_REFUSED, reason, 0.0, kind);
   }
 }

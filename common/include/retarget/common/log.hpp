@@ -29,7 +29,7 @@ const std::vector<std::string>& LevelNames();
 /// @throws std::invalid_argument for an unknown level name.
 void Init(const std::string& process, const std::string& level = "info");
 
-/// The process's logger (a default one named "retarget" at info before Init).
+/// The process's logger (before Init: one named after the program, at info).
 spdlog::logger& Logger();
 
 template <class... Args>

@@ -4,8 +4,9 @@
 /// Reader<T>: a typed DDS DataReader of one of the subsystem's topics, delivering samples to
 /// the node's own thread through a queue (or to a callback that only enqueues).
 
+#include "retarget/common/log.hpp"
+
 #include <atomic>
-#include <cerrno>  // program_invocation_short_name (glibc)
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -178,9 +179,8 @@ class Reader {
       const auto now = std::chrono::steady_clock::now();
       std::lock_guard<std::mutex> lock(log_mutex);
       if (logged_invalid != 0 && now - last_invalid_log < kInvalidLogInterval) return;
-      std::fprintf(stderr, "%s: dropped an invalid sample on %s (vehicle '%s'): %s (%llu invalid so far)\n",
-                   program_invocation_short_name, topic.c_str(), sample.vehicle_id().c_str(), problem.c_str(),
-                   static_cast<unsigned long long>(count));
+      log::Warn("dropped an invalid sample on {} (vehicle '{}'): {} ({} invalid so far)", topic,
+                std::string(sample.vehicle_id()), problem, count);
       last_invalid_log = now;
       logged_invalid = count;
     }
