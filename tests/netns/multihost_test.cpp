@@ -291,13 +291,15 @@ TEST_F(MultiHost, PlantLinkCutForThreeSecondsMidManoeuvre) {
   EXPECT_EQ(status->exit_code, 1) << slew.Describe();
   const std::string out = slew.ReadStdout();
   EXPECT_NE(out.find("aborted"), std::string::npos) << "the cut request did not end with a reason:\n" << out;
-  // Healed: the next request completes. It is planned from the current state: the vehicle may
-  // still be moving, since the executor's zero-torque command sent on the abort is delivered
-  // (reliably) once the link heals and ends the plant's remaining time-tagged segments, so the
-  // vehicle coasts instead of stopping (seen: "sc-a is moving (joint rates -0.51, 0)" for a
-  // from-rest request 2 s after healing).
-  std::this_thread::sleep_for(seconds(1));
-  const Outcome next = Request("sc-a", "90", {"--from-current"});
+  // The safe state (executor abort_action finish_segments): nothing is commanded on the abort,
+  // the plant runs the time-tagged segments it has to their end (t_f 5.0 + lead 0.2 after the
+  // start, about 1.2 s before the cut) and then holds zero torque, so the vehicle is at rest
+  // near the target. A request *from rest* after that proves it: the planner refuses one for a
+  // moving vehicle (with abort_action zero_torque, the hold delivered on healing stops the torque
+  // mid-manoeuvre and the vehicle coasts: "sc-a is moving (joint rates -0.51, 0)").
+  EXPECT_NE(out.find("the plant finishes the"), std::string::npos) << out;
+  std::this_thread::sleep_for(seconds(7) - (std::chrono::steady_clock::now() - cut_at));
+  const Outcome next = Request("sc-a", "90");
   EXPECT_EQ(next.exit_code, 0) << next.describe << Describe();
 }
 
