@@ -13,7 +13,7 @@
 if(NOT TARGET retarget_planner_service)
   add_library(retarget_planner_service ${PROJECT_SOURCE_DIR}/planner/node/src/planner_service.cpp)
   target_include_directories(retarget_planner_service PUBLIC ${PROJECT_SOURCE_DIR}/planner/node/include)
-  target_link_libraries(retarget_planner_service PUBLIC retarget_planner retarget_config retarget_core retarget_journal)
+  target_link_libraries(retarget_planner_service PUBLIC retarget_planner retarget_config retarget_core retarget_journal retarget_log)
 endif()
 
 add_executable(retarget_lifecycle_simulation_test lifecycle_simulation_test.cpp)
