@@ -230,9 +230,13 @@ struct Environment {
     // Every pair of processes must have authenticated before the tests start. Fast DDS 2.9.1
     // sends handshake messages best-effort and resends a lost one after 0.5 s (each later step
     // after twice the previous step's period), so under load one pair (seen: executor-plant)
-    // can take more than 5 s after "ready". A warm-up retarget on sc-c shows the whole chain
-    // works; it is retried while it ends for lack of a connection (never more than 60 s).
-    const auto give_up = std::chrono::steady_clock::now() + 60s;
+    // can take more than 5 s after "ready"; after several lost messages in a row the gaps are
+    // tens of seconds (seen once in a clean-clone CI run while netns.multihost loaded the
+    // machine: the client had not heard the executor's statuses 60 s after start, though the
+    // executor completed the warm-up retargets with the secure plant and planner). A warm-up
+    // retarget on sc-c shows the whole chain works; it is retried while it ends for lack of a
+    // connection, for at most 150 s (a setup bound: no test below asserts on handshake time).
+    const auto give_up = std::chrono::steady_clock::now() + 150s;
     for (std::uint64_t id = 1;; ++id) {
       client->Send("sc-c", 10.0 * static_cast<double>(id), id);
       const auto final_status = client->WaitFinal("sc-c", id, 20s);
