@@ -245,14 +245,26 @@ TEST_F(MultiHost, LossTenPercentAndDelay20msPlusMinus5msOnEveryLink) {
             << delay.jitter_ms << " ms by " << lab_->delay_mechanism() << std::endl;
   StartSystem();
   if (HasFatalFailure()) return;
-  // The plant's telemetry reaches another host at the rate the loss leaves (about 90 %): a
-  // sample is lost only by the loss, not because another vehicle's sample overtook it.
-  const auto shares = TelemetryShares(seconds(4));
+  // The plant's telemetry reaches another host at the rate the loss leaves, not at the ~1/4 that
+  // one writer for every vehicle left (a reordered sample older than one already received from
+  // another vehicle is dropped). Measured with the per-vehicle writers: 72-88 % per vehicle, 80 %
+  // over the fleet (below the 90 % the loss alone leaves; not explained yet). The echo client
+  // spends most of its window on discovery through the delay, so a vehicle has only ~15-20
+  // samples: the bound sits between the two hypotheses, not near the good one. At p = 0.8 the
+  // chance of a vehicle below 1/2 is 1e-3 (binomial, n = 18), of the fleet below 0.6 of its ~70
+  // samples 3e-5; at p = 0.25 a vehicle passes 1/2 with chance 2e-2, the fleet 0.6 with chance
+  // below 1e-9. (A bound of 0.75 per vehicle failed in CI at 13/18: a 28 % chance at p = 0.8.)
+  const auto shares = TelemetryShares(seconds(6));
   std::cout << "telemetry received on the operator's host: " << retarget::test::Describe(shares) << std::endl;
   EXPECT_EQ(shares.size(), 4u) << retarget::test::Describe(shares);
+  int received = 0;
+  int expected = 0;
   for (const auto& share : shares) {
-    EXPECT_GE(share.share(), 0.75) << share.vehicle << ": " << retarget::test::Describe(shares);
+    EXPECT_GE(share.share(), 0.5) << share.vehicle << ": " << retarget::test::Describe(shares);
+    received += share.received;
+    expected += share.expected;
   }
+  EXPECT_GE(received, 0.6 * expected) << retarget::test::Describe(shares);
   ExpectEachModelCompletesConcurrently();
   const ChildProcess* hub = lab_->hub();
   const std::string hub_output = hub != nullptr ? hub->Describe() : "";
