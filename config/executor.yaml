@@ -2,8 +2,14 @@
 # declared in common/src/declared_settings.cpp (docs/SETTINGS.md); an unknown key is an error.
 # Times are in the vehicles' time unit unless they end in _s (wall-clock seconds).
 
-# Simulation time from the latest telemetry to the first torque of a plan from rest.
+# Simulation time from the latest telemetry to the first torque of a plan from rest, at least:
+# the lead measured on the plant's receipts of recent commands raises it (docs/TIMING.md).
 lead_time: 0.2
+# The least lead a re-plan asks of the planner (telemetry age, solve, transit); the measured
+# re-plan latency raises it. Keep it >= the planner's planning_lead_time.
+replan_lead_time: 0.3
+# Ceiling of the measured leads: latencies beyond it are not chased.
+max_lead_time: 5.0
 # Re-plan from the measured state when it strays this far from the prediction.
 drift:
   angle_tolerance_rad: 1.0e-3
@@ -20,10 +26,13 @@ completion:
   pointing_tolerance_rad: 1.0e-4
   rate_tolerance: 1.0e-4
   settle_time: 0.05
-# Abort when an executing vehicle's telemetry is silent this long: 2.5 periods of the plant's
-# telemetry in wall time (20 Hz at real-time factor 1 gives 0.05 s periods), so lost
-# telemetry is reported within three periods.
+# Abort when an executing vehicle's telemetry is silent this long and no plant is on the bus
+# (its DDS lease expired): 2.5 periods of the plant's telemetry in wall time (20 Hz at
+# real-time factor 1 gives 0.05 s periods).
 telemetry_timeout_s: 0.125
+# Abort when the telemetry is silent this long while the plant is still on the bus (a slow
+# host or a lossy link; the plant runs its time-tagged segments meanwhile).
+telemetry_lost_timeout_s: 2.0
 # A schedule for a vehicle whose telemetry has not been seen yet waits this long (wall s).
 first_telemetry_timeout_s: 5.0
 # Abort when a re-plan is not answered within this time.

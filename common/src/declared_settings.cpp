@@ -71,7 +71,14 @@ const SettingsScheme& ExecutorScheme() {
       SettingsScheme("executor.yaml",
                      "Settings of the executor process (`executor --config DIR` reads DIR/executor.yaml).")
           .Number("lead_time", 0.2, Above(0), AtMost(1e3), "time unit",
-                  "Simulation time from the latest telemetry to the first torque of a plan from rest.")
+                  "Simulation time from the latest telemetry to the first torque of a plan from rest, at least: "
+                  "the lead measured on the plant's receipts of recent commands raises it (docs/TIMING.md).")
+          .Number("replan_lead_time", 0.3, Above(0), AtMost(1e3), "time unit",
+                  "The least lead a re-plan asks of the planner (telemetry age, solve, transit); the measured "
+                  "re-plan latency raises it. Keep it >= the planner's planning_lead_time.")
+          .Number("max_lead_time", 5.0, Above(0), AtMost(1e3), "time unit",
+                  "Ceiling of the measured leads: latencies beyond it are not chased (>= lead_time and "
+                  "replan_lead_time).")
           .Number("drift.angle_tolerance_rad", 1e-3, Above(0), AtMost(3.14159), "rad",
                   "Re-plan from the measured state when a joint angle strays this far from the prediction.")
           .Number("drift.rate_tolerance", 1e-2, Above(0), AtMost(1e3), "rad/time unit",
@@ -91,8 +98,11 @@ const SettingsScheme& ExecutorScheme() {
                   "Time allowed after the last torque to meet the completion tolerances before re-planning "
                   "(or aborting).")
           .Number("telemetry_timeout_s", 0.125, Above(0), AtMost(3600), "s",
-                  "Abort when an executing vehicle's telemetry is silent this long: 2.5 periods of the plant's "
-                  "20 Hz telemetry at real-time factor 1, so lost telemetry is reported within three periods.")
+                  "Abort when an executing vehicle's telemetry is silent this long and no plant is on the bus "
+                  "(its DDS lease expired): 2.5 periods of the plant's 20 Hz telemetry at real-time factor 1.")
+          .Number("telemetry_lost_timeout_s", 2.0, Above(0), AtMost(3600), "s",
+                  "Abort when the telemetry is silent this long while the plant is still on the bus (a slow host "
+                  "or a lossy link; the plant runs its time-tagged segments meanwhile). >= telemetry_timeout_s.")
           .Number("first_telemetry_timeout_s", 5.0, Above(0), AtMost(3600), "s",
                   "A schedule for a vehicle whose telemetry has not been seen yet waits this long.")
           .Number("replan_timeout_s", 5.0, Above(0), AtMost(3600), "s",

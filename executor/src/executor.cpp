@@ -41,12 +41,28 @@ void Outputs::Append(Outputs other) {
   for (auto& r : other.replans) replans.push_back(std::move(r));
 }
 
+void LeadEstimator::Observe(double used) {
+  if (!(std::isfinite(used) && used >= 0.0)) return;
+  recent_.push_back(used);
+  while (recent_.size() > static_cast<std::size_t>(kWindow)) recent_.pop_front();
+}
+
+double LeadEstimator::Lead() const {
+  double largest = 0.0;
+  for (double used : recent_) largest = std::max(largest, used);
+  return std::clamp(kSafetyFactor * largest, floor_, std::max(floor_, ceiling_));
+}
+
 bool ExecutorOptions::IsValid(std::string* error) const {
   auto fail = [&](const std::string& what) {
     if (error) *error = what;
     return false;
   };
   if (!Positive(lead_time)) return fail("lead_time must be > 0");
+  if (!Positive(replan_lead_time)) return fail("replan_lead_time must be > 0");
+  if (!(Positive(max_lead_time) && max_lead_time >= lead_time && max_lead_time >= replan_lead_time)) {
+    return fail("max_lead_time must be >= lead_time and >= replan_lead_time");
+  }
   if (!Positive(drift_angle_tolerance_rad)) return fail("drift_angle_tolerance_rad must be > 0");
   if (!Positive(drift_rate_tolerance)) return fail("drift_rate_tolerance must be > 0");
   if (max_replans < 0) return fail("max_replans must be >= 0");
@@ -54,6 +70,9 @@ bool ExecutorOptions::IsValid(std::string* error) const {
   if (!Positive(completion_rate_tolerance)) return fail("completion_rate_tolerance must be > 0");
   if (!(std::isfinite(settle_time) && settle_time >= 0)) return fail("settle_time must be >= 0");
   if (!Positive(telemetry_timeout_s)) return fail("telemetry_timeout_s must be > 0");
+  if (!(Positive(telemetry_lost_timeout_s) && telemetry_lost_timeout_s >= telemetry_timeout_s)) {
+    return fail("telemetry_lost_timeout_s must be >= telemetry_timeout_s");
+  }
   if (!Positive(replan_timeout_s)) return fail("replan_timeout_s must be > 0");
   if (!Positive(prediction_step)) return fail("prediction_step must be > 0");
   if (!Positive(first_telemetry_timeout_s)) return fail("first_telemetry_timeout_s must be > 0");
@@ -64,7 +83,10 @@ bool ExecutorOptions::IsValid(std::string* error) const {
 
 Executor::Executor(std::map<std::string, core::Vehicle> vehicles, ExecutorOptions options,
                    journal::Journal* journal)
-    : options_(options), journal_(journal) {
+    : options_(options),
+      journal_(journal),
+      start_lead_(options.lead_time, options.max_lead_time),
+      replan_lead_(options.replan_lead_time, options.max_lead_time) {
   std::string error;
   if (!options_.IsValid(&error)) throw std::invalid_argument("executor options: " + error);
   for (auto& [id, vehicle] : vehicles) {
@@ -485,7 +507,8 @@ Outputs Executor::Start(VehicleTrack& track, const Schedule& schedule, double wa
         std::max(std::abs(diff(1)), std::abs(diff(3))) > options_.drift_rate_tolerance) {
       return RequestReplan(id, track, "vehicle is not at the plan's initial state", wall_time);
     }
-    t0 = now.sim_time + options_.lead_time;
+    t0 = now.sim_time + start_lead_.Lead();
+    track.execution->from_rest = schedule;
   } else if (t0 <= now.sim_time) {
     return RequestReplan(id, track,
                          "schedule arrived late: starts at sim time " + Fmt(t0) + ", vehicle already at " +
@@ -495,6 +518,8 @@ Outputs Executor::Start(VehicleTrack& track, const Schedule& schedule, double wa
   Execution& ex = *track.execution;
   ex.first_torque_time = t0;
   Command command = MakeCommand(id, track, schedule, t0);
+  ex.command_made_from = now.sim_time;
+  ex.command_is_replan = schedule.plan_start_sim_time >= 0;
   ex.last_pointing_error = core::PointingError(ex.target, now.state);
   JournalExecution(id, track);
   out.commands.push_back(std::move(command));
@@ -524,7 +549,14 @@ Outputs Executor::Continue(VehicleTrack& track, const Schedule& schedule, double
   }
   Outputs out;
   if (e.first_torque_time < 0) e.first_torque_time = t0;
+  if (e.command_id != 0) {
+    e.replaced = Execution::Flown{e.segments, e.command_end_time, e.predicted_state, e.predicted_time, e.anchored};
+  }
+  e.restoring = false;
   Command command = MakeCommand(id, track, schedule, t0);
+  e.command_made_from = e.replan_made_from;
+  e.command_is_replan = true;
+  e.from_rest.reset();
   JournalExecution(id, track);
   out.commands.push_back(std::move(command));
   out.statuses.push_back(MakeStatus(id, e, RequestState::kExecuting,
@@ -572,11 +604,14 @@ Outputs Executor::RequestReplan(const std::string& vehicle_id, VehicleTrack& tra
   const std::uint64_t replan_id = NextReplanId();
   e.pending_replan = replan_id;
   e.pending_since_wall = wall_time;
+  e.pending_replan_lead = replan_lead_.Lead();
+  e.replan_made_from = track.latest ? track.latest->sim_time : 0.0;
   ReplanRequest r;
   r.vehicle_id = vehicle_id;
   r.request_id = replan_id;
   r.replaces_request_id = e.request_id;
   r.target = e.target;
+  r.planning_lead_time = e.pending_replan_lead;
   out.replans.push_back(r);
   out.statuses.push_back(MakeStatus(vehicle_id, e, RequestState::kExecuting,
                                     "re-planning (" + std::to_string(e.replans) + "/" +
@@ -584,13 +619,100 @@ Outputs Executor::RequestReplan(const std::string& vehicle_id, VehicleTrack& tra
   return out;
 }
 
+void Executor::OnPlantAcceptance(const std::string& vehicle_id, std::uint64_t command_id, double plant_sim_time) {
+  auto it = tracks_.find(vehicle_id);
+  if (it == tracks_.end() || !it->second.execution) return;
+  Execution& e = *it->second.execution;
+  if (e.command_id != command_id) return;
+  if (plant_sim_time > 0.0) {
+    (e.command_is_replan ? replan_lead_ : start_lead_).Observe(plant_sim_time - e.command_made_from);
+  }
+  e.from_rest.reset();  // it flies: a later refusal is not the first command's
+}
+
 Outputs Executor::OnPlantRefusal(const std::string& vehicle_id, std::uint64_t command_id,
-                                 const std::string& reason, double wall_time, bool late) {
+                                 const std::string& reason, double wall_time, bool late, double plant_sim_time) {
   auto it = tracks_.find(vehicle_id);
   if (it == tracks_.end() || !it->second.execution) return {};
   VehicleTrack& track = it->second;
   Execution& e = *track.execution;
   if (e.command_id != command_id) return {};
+  if (late && plant_sim_time > 0.0) {
+    (e.command_is_replan ? replan_lead_ : start_lead_).Observe(plant_sim_time - e.command_made_from);
+  }
+  // (Both repairs below fly this request on: not when a newer admission of the vehicle is known,
+  // which preempts it; then the hold below.)
+  const bool newest = e.seq >= track.newest_seq;
+  if (late && newest && e.from_rest && static_cast<int>(e.replans) < options_.max_replans) {
+    // The first command of a plan from rest came too late: the plant applied none of it and
+    // the vehicle is still at rest where the plan begins, so the same plan is sent again with
+    // the lead measured now (no hold, no re-plan). Counted as a re-plan: bounded. A re-plan
+    // asked meanwhile (the vehicle "drifted" from a plan that never started) is dropped, and
+    // not counted: its answer no longer matches the pending re-plan and is ignored.
+    const Schedule schedule = *e.from_rest;
+    const std::uint32_t replans = e.replans - (e.pending_replan ? 1 : 0) + 1;
+    const double old_lead = e.first_torque_time - e.command_made_from;
+    track.execution.reset();
+    Outputs out = Start(track, schedule, wall_time);
+    if (track.execution) {
+      track.execution->replans = replans;
+      for (StatusUpdate& status : out.statuses) {
+        status.replan_count = replans;
+        if (status.state == RequestState::kExecuting && !out.commands.empty()) {
+          status.reason = "command " + Id(command_id) + " reached the plant too late (" + reason + "); lead " +
+                          Fmt(old_lead, 3) + " raised to " + Fmt(start_lead_.Lead(), 3) + ", sent again: " +
+                          status.reason;
+        }
+      }
+    }
+    SyncJournal();
+    return out;
+  }
+  if (late && e.restoring) {
+    // A repeat of the torques the plant flies anyway: refused or not, nothing changed.
+    return {};
+  }
+  if (late && newest && e.command_is_replan && e.replaced && track.latest &&
+      (e.pending_replan || static_cast<int>(e.replans) < options_.max_replans)) {
+    // A re-plan's command came too late: the plant applied none of it and flies on under the
+    // command it replaced. Say so on the bus (the planner predicts a re-plan's start under
+    // the last command it saw: a command repeating those torques from a lead ahead; if that
+    // is late too, the plant still flies the same torques), follow that prediction again,
+    // and re-plan with the larger lead the refusal measured. No hold: the vehicle does not
+    // coast.
+    Outputs out;
+    const Execution::Flown flown = *e.replaced;
+    Command restore;
+    restore.vehicle_id = vehicle_id;
+    restore.command_id = track.next_command_id++;
+    restore.request_id = e.request_id;
+    restore.target = e.target;
+    const double from = track.latest->sim_time + start_lead_.Lead();
+    for (const core::TorqueSegment& g : flown.segments) {
+      if (g.end_time > from) restore.segments.push_back({std::max(g.start_time, from), g.end_time, g.u1, g.u2});
+    }
+    restore.hold = restore.segments.empty();  // its torques had ended: zero torque, as the plant applies
+    e.command_id = restore.command_id;
+    e.segments = flown.segments;
+    e.command_end_time = flown.command_end_time;
+    e.predicted_state = flown.predicted_state;
+    e.predicted_time = flown.predicted_time;
+    e.anchored = flown.anchored;
+    e.restoring = true;
+    e.command_is_replan = false;
+    e.command_made_from = track.latest->sim_time;
+    out.commands.push_back(restore);
+    JournalExecution(vehicle_id, track);
+    if (!e.pending_replan) {
+      out.Append(RequestReplan(vehicle_id, track,
+                               "command " + Id(command_id) + " reached the plant too late (" + reason +
+                                   "); flying on under the command it replaced, re-planning with lead " +
+                                   Fmt(replan_lead_.Lead(), 3),
+                               wall_time));
+    }
+    SyncJournal();
+    return out;
+  }
   if (late && (e.pending_replan || static_cast<int>(e.replans) < options_.max_replans)) {
     // Late, not malformed (a slow host or link): stop the torques, so the state the planner
     // predicts (under the last command it saw, this hold) is the state the vehicle is in, and
@@ -722,9 +844,15 @@ Outputs Executor::Tick(double wall_time) {
       continue;
     }
     const double silent = wall_time - e.last_telemetry_wall;
-    if (silent > options_.telemetry_timeout_s) {
+    if (silent > options_.telemetry_timeout_s && !plant_present_) {
       out.Append(Abort(id, track, "telemetry lost: no sample for " + Fmt(silent, 3) + " s (limit " +
-                                      Fmt(options_.telemetry_timeout_s, 3) + " s)"));
+                                      Fmt(options_.telemetry_timeout_s, 3) + " s) and no plant on the bus"));
+      continue;
+    }
+    if (silent > options_.telemetry_lost_timeout_s) {
+      out.Append(Abort(id, track, "telemetry lost: no sample for " + Fmt(silent, 3) + " s (limit " +
+                                      Fmt(options_.telemetry_lost_timeout_s, 3) +
+                                      " s while the plant is on the bus: a slow host or a broken link)"));
       continue;
     }
     if (e.pending_replan && wall_time - e.pending_since_wall > options_.replan_timeout_s) {

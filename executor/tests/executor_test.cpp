@@ -59,6 +59,7 @@ ExecutorOptions Options() {
   ExecutorOptions o;
   o.lead_time = 0.05;
   o.telemetry_timeout_s = 0.03;
+  o.telemetry_lost_timeout_s = 0.5;
   return o;
 }
 
@@ -202,6 +203,7 @@ TEST(Executor, TelemetryLossAbortsAndLeavesThePlantItsSegments) {
     ExecutorOptions o = Options();
     o.abort_action = action;
     Executor ex({{"sc-a", ModelA()}}, o);
+    ex.SetPlantPresent(false);  // the plant's DDS lease expired: it is gone
     FakePlant plant;
     ex.OnTelemetry(plant.Step(0.01), 0.0);
     const Outputs started = ex.OnSchedule(BangBangA(3, 1.0), 0.0);
@@ -227,6 +229,105 @@ TEST(Executor, TelemetryLossAbortsAndLeavesThePlantItsSegments) {
     }
     EXPECT_TRUE(ex.Tick(1.0).statuses.empty());  // reported once
   }
+}
+
+// A silence while the plant is still on the bus (a slow plant host, a lossy link) is waited
+// out up to telemetry_lost_timeout_s: the plant runs its time-tagged segments meanwhile; the
+// manoeuvre goes on when the samples come back. A longer silence aborts, saying which it was.
+TEST(Executor, ASilenceWhileThePlantIsOnTheBusIsWaitedOutUpToTheLongerLimit) {
+  Executor ex({{"sc-a", ModelA()}}, Options());  // limits: 30 ms without a plant, 0.5 s with one
+  FakePlant plant;
+  ex.OnTelemetry(plant.Step(0.01), 0.0);
+  const Outputs started = ex.OnSchedule(BangBangA(1, 1.0), 0.0);
+  plant.Apply(started.commands.at(0));
+  ex.OnTelemetry(plant.Step(0.01), 0.01);
+  EXPECT_TRUE(ex.Tick(0.3).statuses.empty());  // 0.29 s silent, the plant on the bus
+  for (int i = 0; i < 30; ++i) plant.Step(0.01);  // samples lost on the way
+  EXPECT_TRUE(ex.OnTelemetry(plant.Step(0.01), 0.31).statuses.empty());
+  EXPECT_TRUE(ex.IsExecuting("sc-a"));
+  EXPECT_TRUE(ex.Tick(0.8).statuses.empty());   // 0.49 s
+  const Outputs lost = ex.Tick(0.82);           // 0.51 s
+  ASSERT_EQ(lost.statuses.size(), 1u);
+  EXPECT_EQ(lost.statuses[0].state, RequestState::kAborted);
+  EXPECT_NE(lost.statuses[0].reason.find("while the plant is on the bus"), std::string::npos) << lost.statuses[0].reason;
+  // Without a plant on the bus the short limit applies.
+  Executor gone({{"sc-a", ModelA()}}, Options());
+  FakePlant plant2;
+  gone.OnTelemetry(plant2.Step(0.01), 0.0);
+  gone.OnSchedule(BangBangA(2, 1.0), 0.0);
+  gone.SetPlantPresent(false);
+  const Outputs at_once = gone.Tick(0.04);
+  ASSERT_EQ(at_once.statuses.size(), 1u);
+  EXPECT_NE(at_once.statuses[0].reason.find("no plant on the bus"), std::string::npos) << at_once.statuses[0].reason;
+}
+
+TEST(Executor, LeadEstimatorTakesTheLargestRecentUseTimesTheFactorWithinItsBounds) {
+  LeadEstimator lead(0.2, 5.0);
+  EXPECT_DOUBLE_EQ(lead.Lead(), 0.2);  // nothing measured: the floor
+  lead.Observe(0.05);
+  EXPECT_DOUBLE_EQ(lead.Lead(), 0.2);  // 1.5 x 0.05 is below the floor
+  lead.Observe(0.4);
+  EXPECT_DOUBLE_EQ(lead.Lead(), 1.5 * 0.4);
+  lead.Observe(std::nan(""));
+  lead.Observe(-1.0);
+  EXPECT_EQ(lead.size(), 2u);  // not finite or negative: ignored
+  lead.Observe(100.0);
+  EXPECT_DOUBLE_EQ(lead.Lead(), 5.0);  // the ceiling
+  for (int i = 0; i < LeadEstimator::kWindow; ++i) lead.Observe(0.25);
+  EXPECT_DOUBLE_EQ(lead.Lead(), 1.5 * 0.25);  // the spike has left the window
+}
+
+// The lead of a plan from rest follows what the plant reports: a command received 0.3 after
+// the telemetry it was made from makes the next start 1.5 x 0.3 after the latest telemetry.
+TEST(Executor, StartLeadFollowsThePlantsReceiptTimes) {
+  Executor ex({{"sc-a", ModelA()}}, Options());  // lead_time 0.05
+  FakePlant plant;
+  ex.OnTelemetry(plant.Step(0.01), 0.0);
+  const Command first = ex.OnSchedule(BangBangA(1, 1.0), 0.0).commands.at(0);
+  EXPECT_NEAR(first.segments.front().start_time, 0.01 + 0.05, 1e-12);
+  ex.OnPlantAcceptance("sc-a", first.command_id, 0.01 + 0.3);
+  EXPECT_NEAR(ex.StartLead(), 1.5 * 0.3, 1e-12);
+  ex.OnPlannerStatus(Planner(2, lifecycle::State::kReceived, 2), 0.1);  // preempts request 1
+  Schedule next = BangBangA(2, 1.0);
+  next.admission_seq = 2;
+  const Outputs second = ex.OnSchedule(next, 0.1);  // the fake plant did not move: still at rest
+  ASSERT_EQ(second.commands.size(), 1u);
+  EXPECT_NEAR(second.commands[0].segments.front().start_time, 0.01 + 1.5 * 0.3, 1e-12);
+}
+
+// A first command of a plan from rest that reached the plant after its start time: nothing of
+// it was applied and the vehicle is still at rest where the plan begins, so the same plan is
+// sent again with the larger lead the refusal measured (no hold, no re-plan).
+TEST(Executor, ALateFirstCommandFromRestIsSentAgainWithTheMeasuredLead) {
+  Executor ex({{"sc-a", ModelA()}}, Options());
+  FakePlant plant;
+  ex.OnTelemetry(plant.Step(0.01), 0.0);
+  const Command sent = ex.OnSchedule(BangBangA(1, 1.0), 0.0).commands.at(0);
+  for (int i = 0; i < 10; ++i) ex.OnTelemetry(plant.Step(0.01), 0.01 * i);  // at rest, t = 0.11
+  // The plant got it at sim time 0.11, after its start (0.06): 0.10 after the telemetry it was
+  // made from. (Meanwhile the rates "drifted" from the plan that never started: that re-plan is
+  // dropped, not counted.)
+  Outputs late = ex.OnPlantRefusal("sc-a", sent.command_id, "command 1 refused (start_in_past): ...", 0.1, true, 0.11);
+  ASSERT_EQ(late.commands.size(), 1u);
+  EXPECT_FALSE(late.commands[0].hold);
+  EXPECT_TRUE(late.replans.empty());
+  EXPECT_NEAR(late.commands[0].segments.front().start_time, 0.11 + 1.5 * 0.10, 1e-9);
+  EXPECT_NEAR(late.commands[0].segments.back().end_time - late.commands[0].segments.front().start_time,
+              sent.segments.back().end_time - sent.segments.front().start_time, 1e-12);  // the same plan
+  ASSERT_EQ(late.statuses.size(), 1u);
+  EXPECT_EQ(late.statuses[0].state, RequestState::kExecuting);
+  EXPECT_EQ(late.statuses[0].replan_count, 1u);
+  EXPECT_NE(late.statuses[0].reason.find("sent again"), std::string::npos) << late.statuses[0].reason;
+  // Bounded: after max_replans such refusals the request is re-planned, then aborted.
+  ExecutorOptions o = Options();
+  o.max_replans = 1;
+  Executor bounded({{"sc-a", ModelA()}}, o);
+  bounded.OnTelemetry(plant.Step(0.01), 1.0);
+  Command c = bounded.OnSchedule(BangBangA(2, 1.0), 1.0).commands.at(0);
+  c = bounded.OnPlantRefusal("sc-a", c.command_id, "late", 1.1, true, plant.t + 1.0).commands.at(0);
+  const Outputs end = bounded.OnPlantRefusal("sc-a", c.command_id, "late", 1.2, true, plant.t + 3.0);
+  ASSERT_EQ(end.statuses.size(), 1u);
+  EXPECT_EQ(end.statuses[0].state, RequestState::kAborted) << end.statuses[0].reason;
 }
 
 // Open loop after the abort: a plant that gets whatever the abort commands ends at rest on
@@ -275,22 +376,60 @@ TEST(Executor, PlantRefusalAndNoTelemetryAbortWithReasons) {
   EXPECT_NE(refused.statuses[0].reason.find("u1 beyond limit"), std::string::npos);
 }
 
-TEST(Executor, ACommandThatArrivedLateIsHeldAndReplannedNotAborted) {
+// A re-plan's command that arrived late: the plant applied none of it and flies on under the
+// command it replaced. The executor repeats those torques on the bus (the planner predicts a
+// re-plan under the last command it saw), follows them again, and asks the re-plan again with
+// the larger lead the refusal measured. No hold: the vehicle does not coast.
+TEST(Executor, ALateReplanCommandLeavesTheVehicleOnItsPlanAndIsReplannedNotAborted) {
   Executor ex({{"sc-a", ModelA()}}, Options());
   FakePlant plant;
-  ex.OnTelemetry(plant.Step(0.01), 0.0);
-  const Command sent = ex.OnSchedule(BangBangA(1, 1.0), 0.0).commands.at(0);
-  Outputs late = ex.OnPlantRefusal("sc-a", sent.command_id, "command 1 refused (start_in_past): ...", 0.1, true);
-  ASSERT_EQ(late.commands.size(), 1u);
-  EXPECT_TRUE(late.commands[0].hold);
+  plant.vehicle.mass.I3 *= 1.05;
+  double wall = 0.0;
+  ex.OnTelemetry(plant.Step(0.01), wall);
+  const Command first = ex.OnSchedule(BangBangA(1, kPi / 2), wall).commands.at(0);
+  plant.Apply(first);
+  std::vector<ReplanRequest> replans;
+  while (replans.empty() && plant.t < 5) replans = ex.OnTelemetry(plant.Step(0.01), wall += 0.01).replans;
+  ASSERT_FALSE(replans.empty());
+  EXPECT_DOUBLE_EQ(replans[0].planning_lead_time, Options().replan_lead_time);
+  const double asked_at = plant.t;
+  Schedule replan = BangBangA(replans[0].request_id, kPi / 2);
+  replan.plan_start_sim_time = plant.t + 0.3;
+  replan.initial_state = core::Propagate(plant.vehicle, plant.x, plant.t, plant.t + 0.3, plant.segments, 1e-4);
+  const Outputs continued = ex.OnSchedule(replan, wall);
+  ASSERT_EQ(continued.commands.size(), 1u) << (continued.statuses.empty() ? "" : continued.statuses[0].reason);
+  const Command sent = continued.commands[0];
+  // The plant got it 0.9 after the telemetry the re-plan was asked from.
+  Outputs late = ex.OnPlantRefusal("sc-a", sent.command_id, "command 2 refused (start_in_past): ...", wall, true,
+                                   asked_at + 0.9);
+  EXPECT_NEAR(ex.ReplanLead(), 1.5 * 0.9, 1e-9);
   ASSERT_EQ(late.replans.size(), 1u);
+  EXPECT_NEAR(late.replans[0].planning_lead_time, 1.5 * 0.9, 1e-9);
+  ASSERT_EQ(late.commands.size(), 1u);
+  const Command& restore = late.commands[0];
+  EXPECT_FALSE(restore.hold);
+  // The first command's torques from a start lead after the latest telemetry on, to its end.
+  ASSERT_FALSE(restore.segments.empty());
+  EXPECT_NEAR(restore.segments.front().start_time, plant.t + Options().lead_time, 1e-12);
+  EXPECT_DOUBLE_EQ(restore.segments.back().end_time, first.segments.back().end_time);
+  for (const core::TorqueSegment& g : restore.segments) {
+    const double mid = 0.5 * (g.start_time + g.end_time);
+    for (const core::TorqueSegment& f : first.segments) {
+      if (f.start_time <= mid && mid < f.end_time) EXPECT_EQ(g.u1, f.u1) << "at sim time " << mid;
+    }
+  }
   ASSERT_EQ(late.statuses.size(), 1u);
   EXPECT_EQ(late.statuses[0].state, RequestState::kExecuting);
-  EXPECT_NE(late.statuses[0].reason.find("reached the plant too late"), std::string::npos) << late.statuses[0].reason;
+  EXPECT_NE(late.statuses[0].reason.find("flying on under the command it replaced"), std::string::npos)
+      << late.statuses[0].reason;
   EXPECT_TRUE(ex.IsExecuting("sc-a"));
+  // The repeat refused as late too changes nothing (the plant flies those torques anyway).
+  const Outputs again = ex.OnPlantRefusal("sc-a", restore.command_id, "late", wall, true, plant.t + 0.5);
+  EXPECT_TRUE(again.commands.empty() && again.statuses.empty() && again.replans.empty());
   // A malformed command is still the end of the request.
   Executor ex2({{"sc-a", ModelA()}}, Options());
-  ex2.OnTelemetry(plant.Step(0.01), 0.0);
+  FakePlant at_rest;
+  ex2.OnTelemetry(at_rest.Step(0.01), 0.0);
   const Command bad = ex2.OnSchedule(BangBangA(2, 1.0), 0.0).commands.at(0);
   Outputs refused = ex2.OnPlantRefusal("sc-a", bad.command_id, "torque_beyond_limit", 0.1, false);
   ASSERT_EQ(refused.statuses.size(), 1u);

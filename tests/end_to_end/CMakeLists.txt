@@ -8,6 +8,10 @@ foreach(scenario nominal mismatch bad_requests bad_samples fleet_file faults)
     PROCESSES plant_sim planner executor
     TIMEOUT 240)
 endforeach()
+# The nominal case under CPU load: the same executable, one case, run alone.
+set_tests_properties(e2e.nominal PROPERTIES ENVIRONMENT "GTEST_FILTER=-*UnderCpuLoad*")
+add_test(NAME e2e.under_load COMMAND e2e.nominal --gtest_filter=*UnderCpuLoad*)
+set_tests_properties(e2e.under_load PROPERTIES LABELS integration TIMEOUT 240 RUN_SERIAL TRUE)
 
 # The request lifecycle under a storm and process faults (issue 7); starts the CLI too.
 retarget_add_integration_test(e2e.lifecycle

@@ -4,9 +4,9 @@
 namespace retarget::e2e {
 namespace {
 
-TEST(EndToEnd, NominalRetargetOfEachModelCompletesOnTheMinimumTime) {
-  System system(RETARGET_TEST_NAME);
-  // All four vehicles at once: each request is planned and executed independently.
+// All four vehicles at once: each request is planned and executed independently, completes on
+// its planned minimum time (one telemetry period to see it), at rest on target.
+void ExpectEachModelCompletesOnTheMinimumTime(System& system) {
   std::map<std::string, std::uint64_t> ids;
   for (const char* vehicle : {"sc-a", "sc-b", "sc-c", "sc-d"}) ids[vehicle] = system.Send(vehicle, 90.0);
   for (const auto& [vehicle, id] : ids) {
@@ -41,6 +41,33 @@ TEST(EndToEnd, NominalRetargetOfEachModelCompletesOnTheMinimumTime) {
     EXPECT_LT(std::abs(t->state()[1]), 1e-6);
     EXPECT_LT(std::abs(t->state()[3]), 1e-6);
     EXPECT_LT(std::abs(t->pointing_error_rad()), 1e-6);
+  }
+}
+
+TEST(EndToEnd, NominalRetargetOfEachModelCompletesOnTheMinimumTime) {
+  System system(RETARGET_TEST_NAME);
+  ExpectEachModelCompletesOnTheMinimumTime(system);
+}
+
+// The same, while two CPU-bound processes run beside the system on this 2-core machine (issue
+// 10: aborts on telemetry silences, commands arriving after their start time, manoeuvres taking
+// 1.8-2.2x t_f). Its own CTest (e2e.under_load), run serially: the burners would slow the tests
+// running beside it.
+TEST(EndToEnd, UnderCpuLoadNominalRetargetOfEachModelCompletesOnTheMinimumTime) {
+  std::vector<std::unique_ptr<test::ChildProcess>> burners;
+  for (int i = 0; i < 2; ++i) {
+    test::ChildProcessOptions options;
+    options.name = "cpu-burner-" + std::to_string(i);
+    // A shell's busy loop, bounded by coreutils' timeout too (5 min), in case this test is
+    // killed before it ends them by pid (Stop: SIGTERM, which timeout passes on to the loop).
+    burners.push_back(std::make_unique<test::ChildProcess>(
+        std::vector<std::string>{"timeout", "300", "/bin/sh", "-c", "while :; do :; done"}, options));
+  }
+  System system(RETARGET_TEST_NAME);
+  ExpectEachModelCompletesOnTheMinimumTime(system);
+  for (auto& burner : burners) {
+    EXPECT_TRUE(burner->IsRunning()) << "the load ended before the test: " << burner->Describe();
+    burner->Stop();
   }
 }
 

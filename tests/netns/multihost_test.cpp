@@ -52,7 +52,7 @@ class MultiHost : public ::testing::Test {
     if (!skip_reason_.empty()) GTEST_SKIP() << skip_reason_;
     domain_ = retarget::test::UniqueDomainId(RETARGET_TEST_NAME);
     home_ = retarget::test::MakeTempDir("retarget-netns-");
-    config_ = retarget::test::MakeLabConfig(RETARGET_TEST_CONFIG_DIR, home_);  // telemetry_timeout_s 0.6
+    config_ = retarget::test::MakeLabConfig(RETARGET_TEST_CONFIG_DIR, home_);  // the shipped settings
   }
 
   void TearDown() override {

@@ -182,19 +182,12 @@ void NetnsLab::Heal() {
 }
 
 std::string MakeLabConfig(const std::string& source, const std::string& home) {
-  // telemetry_timeout_s 0.6 s instead of 0.125 s (2.5 telemetry periods): that aborts a
-  // manoeuvre on two telemetry samples lost in a row, which 10 % loss makes likely (seen: 2 of 4
-  // aborted), and so does a 0.19 s gap of a plant starved of CPU on this shared 2-core machine
-  // (seen once in the unimpaired case).
+  // The shipped settings, unchanged. (Until issue 10 this raised telemetry_timeout_s to 0.6 s:
+  // the one 0.125 s silence limit aborted manoeuvres on two samples lost in a row under 10 %
+  // loss. The executor now applies it only when no plant is on the bus, and waits out a silence
+  // of a plant that is up to telemetry_lost_timeout_s, 2 s.)
   const std::string config = home + "/config";
   std::filesystem::copy(source, config, std::filesystem::copy_options::recursive);
-  const std::string executor_yaml = config + "/executor.yaml";
-  std::string text = ReadFile(executor_yaml);
-  const std::string shipped = "telemetry_timeout_s: 0.125";
-  const std::size_t key = text.find(shipped);
-  if (key == std::string::npos) throw std::runtime_error(executor_yaml + " has no '" + shipped + "'");
-  text.replace(key, shipped.size(), "telemetry_timeout_s: 0.6");
-  std::ofstream(executor_yaml) << text;
   return config;
 }
 

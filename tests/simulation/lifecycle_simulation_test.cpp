@@ -331,6 +331,8 @@ executor::ExecutorOptions SimExecutorOptions() {
   o.lead_time = 0.2;
   o.max_replans = 4;
   o.telemetry_timeout_s = 0.3;  // 6 telemetry periods: a few drops in a row are tolerated
+  // The simulation has no DDS presence (the plant counts as on the bus): one silence limit.
+  o.telemetry_lost_timeout_s = 0.3;
   o.replan_timeout_s = 2.0;
   o.first_telemetry_timeout_s = 2.0;
   o.schedule_timeout_s = 2.0;

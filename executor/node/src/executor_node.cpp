@@ -92,6 +92,7 @@ void ExecutorNode::Publish(executor::Outputs outputs) {
     m.target_distance(r.target.distance);
     m.initial_state(msg::InitialState::FROM_CURRENT);
     m.replaces_request_id(r.replaces_request_id);
+    m.planning_lead_time(r.planning_lead_time);
     replans_.Write(m);
   }
   for (const executor::StatusUpdate& u : outputs.statuses) {
@@ -143,7 +144,10 @@ void ExecutorNode::Process(std::vector<msg::TorqueSchedule> schedules, std::vect
     } else if (s.source() == msg::StatusSource::SOURCE_PLANT_SIM && s.command_id() != 0 &&
                s.state() == msg::RetargetState::COMMAND_REFUSED) {
       Publish(executor_.OnPlantRefusal(s.vehicle_id().to_string(), s.command_id(), s.reason().to_string(), now,
-                                       s.refusal() == msg::CommandRefusal::REFUSAL_START_IN_PAST));
+                                       s.refusal() == msg::CommandRefusal::REFUSAL_START_IN_PAST, s.sim_time()));
+    } else if (s.source() == msg::StatusSource::SOURCE_PLANT_SIM && s.command_id() != 0 &&
+               s.state() == msg::RetargetState::COMMAND_ACCEPTED) {
+      executor_.OnPlantAcceptance(s.vehicle_id().to_string(), s.command_id(), s.sim_time());
     }
   }
 }
@@ -170,6 +174,8 @@ void ExecutorNode::Run(const std::function<bool()>& keep_running) {
       Publish(executor_.OnTelemetry(sample, now));
     }
     Process(schedules_.TakeAll(), statuses_.TakeAll(), now);
+    // A plant on the bus: a matched telemetry writer (unmatched when its DDS lease expires).
+    executor_.SetPlantPresent(telemetry_.MatchedWriters() > 0);
     Publish(executor_.Tick(now));
     std::this_thread::sleep_until(next);
   }

@@ -9,6 +9,8 @@ NodeOptions NodeOptionsFrom(const config::SettingValues& v) {
   NodeOptions o;
   executor::ExecutorOptions& e = o.executor;
   e.lead_time = v.Number("lead_time");
+  e.replan_lead_time = v.Number("replan_lead_time");
+  e.max_lead_time = v.Number("max_lead_time");
   e.drift_angle_tolerance_rad = v.Number("drift.angle_tolerance_rad");
   e.drift_rate_tolerance = v.Number("drift.rate_tolerance");
   e.max_replans = v.Integer("max_replans");
@@ -18,6 +20,7 @@ NodeOptions NodeOptionsFrom(const config::SettingValues& v) {
   e.completion_rate_tolerance = v.Number("completion.rate_tolerance");
   e.settle_time = v.Number("completion.settle_time");
   e.telemetry_timeout_s = v.Number("telemetry_timeout_s");
+  e.telemetry_lost_timeout_s = v.Number("telemetry_lost_timeout_s");
   e.replan_timeout_s = v.Number("replan_timeout_s");
   e.first_telemetry_timeout_s = v.Number("first_telemetry_timeout_s");
   e.prediction_step = v.Number("prediction_step");

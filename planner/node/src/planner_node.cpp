@@ -23,6 +23,7 @@ Request FromMessage(const msg::RetargetRequest& m) {
   r.target_distance = m.target_distance();
   r.from_current_state = m.initial_state() == msg::InitialState::FROM_CURRENT;
   r.replaces_request_id = m.replaces_request_id();
+  r.planning_lead_time = m.planning_lead_time();
   r.stamp_s = m.stamp_s();
   return r;
 }

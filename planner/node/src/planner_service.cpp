@@ -454,7 +454,7 @@ Answer PlannerService::Solve(const Job& job) {
       return reject("no telemetry from " + request.vehicle_id +
                     " yet: cannot plan from its current state (is plant_sim running on this domain?)");
     }
-    const double start = *seen.sim_time + options_.planning_lead_time;
+    const double start = *seen.sim_time + std::max(options_.planning_lead_time, request.planning_lead_time);
     answer.initial_state = core::Propagate(vehicle->vehicle, seen.state, *seen.sim_time, start, seen.segments);
     answer.plan_start_sim_time = start;
   } else {

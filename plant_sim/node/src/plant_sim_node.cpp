@@ -228,7 +228,8 @@ void PlantSimNode::ApplyCommand(const msg::TorqueCommand& m, double sim_now) {
   if (outcome.accepted()) {
     ++commands_accepted_;
     PublishStatus(command.vehicle_id, command.request_id, command.command_id,
-                  msg::RetargetState::COMMAND_ACCEPTED, label + " " + outcome.reason, pointing_error());
+                  msg::RetargetState::COMMAND_ACCEPTED, label + " " + outcome.reason, pointing_error(),
+                  msg::CommandRefusal::REFUSAL_NONE, sim_now);
     return;
   }
   ++commands_refused_;
@@ -236,7 +237,7 @@ void PlantSimNode::ApplyCommand(const msg::TorqueCommand& m, double sim_now) {
                              "): " + outcome.reason;
   log::Warn("{}: {}", command.vehicle_id, reason);
   PublishStatus(command.vehicle_id, command.request_id, command.command_id, msg::RetargetState::COMMAND_REFUSED,
-                reason, pointing_error(), ToMessage(outcome.refusal));
+                reason, pointing_error(), ToMessage(outcome.refusal), sim_now);
 }
 
 void PlantSimNode::RefuseInvalidCommands() {
@@ -286,7 +287,8 @@ void PlantSimNode::AdvanceAndPublish(double time) {
 
 void PlantSimNode::PublishStatus(const std::string& vehicle_id, std::uint64_t request_id,
                                  std::uint64_t command_id, msg::RetargetState state,
-                                 const std::string& reason, double pointing_error_rad, msg::CommandRefusal refusal) {
+                                 const std::string& reason, double pointing_error_rad, msg::CommandRefusal refusal,
+                                 double sim_time) {
   msg::RetargetStatus s;
   s.vehicle_id(vehicle_id);
   s.request_id(request_id);
@@ -300,6 +302,7 @@ void PlantSimNode::PublishStatus(const std::string& vehicle_id, std::uint64_t re
   s.achieved_time(0.0);
   s.pointing_error_rad(pointing_error_rad);
   s.replan_count(0);
+  s.sim_time(sim_time);
   status_.Write(s);
 }
 

@@ -89,6 +89,9 @@ struct ReplanRequest {
   std::uint64_t request_id = 0;           ///< fresh id, see Executor::IsReplanId
   std::uint64_t replaces_request_id = 0;  ///< the operator request it serves
   core::Target target;
+  /// Simulation time from the latest telemetry to the plan's start that the executor asks of
+  /// the planner: its measured re-plan latency (LeadEstimator), at least replan_lead_time.
+  double planning_lead_time = 0.0;
 };
 
 /// A status the planner published (source planner).
@@ -110,12 +113,42 @@ struct Outputs {
   void Append(Outputs other);
 };
 
+/// The lead a command needs, measured (docs/TIMING.md): each observation is the simulation
+/// time a command's way used up, from the telemetry sample it was made from to its arrival at
+/// the plant (the plant reports its simulation time on receipt, so only the plant's clock is
+/// read). The lead is kSafetyFactor times the largest of the last kWindow observations, never
+/// below the configured floor nor above the ceiling. A spike raises the lead at once; it
+/// leaves the window after kWindow commands.
+class LeadEstimator {
+ public:
+  static constexpr int kWindow = 16;
+  static constexpr double kSafetyFactor = 1.5;
+  LeadEstimator(double floor, double ceiling) : floor_(floor), ceiling_(ceiling) {}
+  /// `used`: simulation time the command's way used; ignored unless finite and >= 0.
+  void Observe(double used);
+  /// The lead to give the next command, time unit.
+  double Lead() const;
+  /// Observations kept (<= kWindow).
+  std::size_t size() const { return recent_.size(); }
+
+ private:
+  double floor_;
+  double ceiling_;
+  std::deque<double> recent_;
+};
+
 /// Tuning of the executor. Every field has a default and a trade-off.
 struct ExecutorOptions {
   /// Simulation time between the latest telemetry and the first torque of a schedule that
-  /// may start whenever (from rest). Must exceed the telemetry age plus the command's
-  /// transit time, in simulation time; larger wastes time before the manoeuvre.
+  /// may start whenever (from rest), at least: the lead actually given is the measured one
+  /// (LeadEstimator) when that is larger. Larger wastes time before the manoeuvre.
   double lead_time = 0.2;
+  /// The least lead a re-plan asks of the planner (RetargetRequest.planning_lead_time): it
+  /// covers the telemetry's age, the solve and the schedule's and command's transit. The
+  /// measured re-plan latency raises it. Keep it >= the planner's planning_lead_time.
+  double replan_lead_time = 0.3;
+  /// Ceiling of both measured leads, time unit: latencies beyond it are not chased.
+  double max_lead_time = 5.0;
   /// Re-plan when a measured joint angle strays this far from the prediction, rad. Smaller
   /// re-plans more often (each costs one solve and a lead time); larger ends less accurately.
   double drift_angle_tolerance_rad = 1e-3;
@@ -136,9 +169,14 @@ struct ExecutorOptions {
   /// Simulation time allowed after the last torque for telemetry to show rest and alignment
   /// before re-planning (or aborting when no re-plans are left).
   double settle_time = 0.05;
-  /// Wall seconds without telemetry from an executing vehicle before aborting. Set to about
+  /// Wall seconds without telemetry from an executing vehicle before aborting when no plant is
+  /// on the bus (no telemetry writer matched: its DDS lease expired or it left). Set to about
   /// three telemetry periods: shorter aborts on jitter, longer leaves a dead plant unnoticed.
   double telemetry_timeout_s = 0.125;
+  /// Wall seconds without telemetry before aborting while the plant is still on the bus (a
+  /// slow plant host or a lossy link: the plant runs the time-tagged segments it has, so the
+  /// wait costs only observation). A killed plant is seen within its DDS lease (4 s).
+  double telemetry_lost_timeout_s = 2.0;
   /// Wall seconds to wait for a re-plan before aborting.
   double replan_timeout_s = 5.0;
   /// Wall seconds a schedule may wait for the vehicle's first telemetry (a plant that has
@@ -192,8 +230,20 @@ class Executor {
   /// A command that only arrived too late (`late`: its start time had passed at the plant,
   /// a slow host or link, not a malformed command) is re-planned from the current state
   /// instead, within max_replans.
+  /// `plant_sim_time`: the plant's simulation time when it handled the command (0: unknown).
+  /// A late command that started a plan from rest is sent again with the larger lead
+  /// measured (the vehicle is still at rest: nothing of it was applied), within max_replans.
   Outputs OnPlantRefusal(const std::string& vehicle_id, std::uint64_t command_id, const std::string& reason,
-                         double wall_time, bool late = false);
+                         double wall_time, bool late = false, double plant_sim_time = 0.0);
+  /// The plant accepted a command at its simulation time `plant_sim_time`: measures the lead
+  /// the command used (nothing else changes).
+  void OnPlantAcceptance(const std::string& vehicle_id, std::uint64_t command_id, double plant_sim_time);
+  /// Whether a plant is on the bus (the telemetry reader has a matched writer); see
+  /// telemetry_lost_timeout_s.
+  void SetPlantPresent(bool present) { plant_present_ = present; }
+  /// The leads the next commands get, time unit (measured, within the configured bounds).
+  double StartLead() const { return start_lead_.Lead(); }
+  double ReplanLead() const { return replan_lead_.Lead(); }
 
   /// A telemetry sample: drift check, re-plan, completion.
   Outputs OnTelemetry(const TelemetrySample& sample, double wall_time);
@@ -232,6 +282,23 @@ class Executor {
     double last_pointing_error = 0.0;
     std::optional<Schedule> awaiting_telemetry;  // schedule held until the vehicle's first telemetry
     double awaiting_since_wall = 0.0;
+    // The latest command's timing, to measure its lead when the plant reports on it.
+    double command_made_from = 0.0;      // sim time of the telemetry it was made from
+    bool command_is_replan = false;      // its start was set by the planner (re-plan)
+    std::optional<Schedule> from_rest;   // a from-rest schedule whose first command is unconfirmed
+    double pending_replan_lead = 0.0;    // lead the pending re-plan asked for
+    double replan_made_from = 0.0;       // sim time of the telemetry when it was asked
+    // The command a re-plan's command replaced, and the prediction that followed it: what the
+    // plant flies on when the re-plan's command is refused as late.
+    struct Flown {
+      std::vector<core::TorqueSegment> segments;
+      double command_end_time = 0.0;
+      core::State predicted_state = core::State::Zero();
+      double predicted_time = 0.0;
+      bool anchored = false;
+    };
+    std::optional<Flown> replaced;
+    bool restoring = false;              // the latest command repeats the torques the plant flies
   };
   struct VehicleTrack {
     core::Vehicle vehicle;
@@ -279,6 +346,9 @@ class Executor {
   std::uint64_t journal_appends_ = 0;
   std::uint64_t incarnation_ = 0;     // counts restarts (journal), part of every re-plan id
   std::uint64_t next_replan_serial_ = 1;
+  LeadEstimator start_lead_;
+  LeadEstimator replan_lead_;
+  bool plant_present_ = true;
 };
 
 }  // namespace retarget::executor

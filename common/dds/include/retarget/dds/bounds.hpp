@@ -208,6 +208,10 @@ bool AllFinite(const Array& a) {
 
 }  // namespace detail
 
+/// Largest lead a request may ask of the planner, time unit (a plan starting later than this
+/// after the telemetry it was made from is not a plan from the current state).
+inline constexpr double kMaxPlanningLeadTime = 60.0;
+
 /// The first thing wrong with a received sample, "" when nothing is: bounds, finite
 /// numbers, ranges and enum values, as each process would check them before acting on it.
 /// (The planner's admission and the plant's command checks add what only they can know:
@@ -216,6 +220,10 @@ inline std::string SampleProblem(const msg::RetargetRequest& r) {
   if (auto p = detail::VehicleIdProblemOf(detail::TextOf(r.vehicle_id())); !p.empty()) return p;
   if (auto p = detail::EnumProblem(r.initial_state(), "initial_state"); !p.empty()) return p;
   if (!detail::Finite(r.stamp_s())) return "stamp_s is not finite";
+  if (!(r.planning_lead_time() >= 0.0 && r.planning_lead_time() <= kMaxPlanningLeadTime)) {
+    return "planning_lead_time " + std::to_string(r.planning_lead_time()) + " is outside [0, " +
+           std::to_string(kMaxPlanningLeadTime) + "]";
+  }
   return detail::TargetProblem(r.target_angle_rad(), r.target_distance());
 }
 

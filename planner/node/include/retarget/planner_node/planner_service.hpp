@@ -35,6 +35,10 @@ struct Request {
   double target_distance = 100.0;
   bool from_current_state = false;   ///< else from rest at the current angles
   std::uint64_t replaces_request_id = 0;  ///< != 0: the executor's re-plan of that operator request
+  /// From the current state: the lead the sender asks for (its measured latency), time unit;
+  /// the plan starts max(this, ServiceOptions::planning_lead_time) after the latest telemetry.
+  /// Not journaled: a request recovered after a restart is planned with the planner's own.
+  double planning_lead_time = 0.0;
   double stamp_s = 0.0;              ///< sender's wall clock (latency measurement only)
   /// Set by the node when the received sample failed the reader's validation (bounds.hpp):
   /// the request is rejected with it at admission, before anything else is looked at.

@@ -101,7 +101,8 @@ class PlantSimNode {
   void AdvanceAndPublish(double time);
   void PublishStatus(const std::string& vehicle_id, std::uint64_t request_id,
                      std::uint64_t command_id, msg::RetargetState state, const std::string& reason,
-                     double pointing_error_rad, msg::CommandRefusal refusal = msg::CommandRefusal::REFUSAL_NONE);
+                     double pointing_error_rad, msg::CommandRefusal refusal = msg::CommandRefusal::REFUSAL_NONE,
+                     double sim_time = 0.0);
 
   sim::PlantSimSettings settings_;
   sim::PlantSimulation plant_;

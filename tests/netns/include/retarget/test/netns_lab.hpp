@@ -95,9 +95,8 @@ class NetnsLab {
   std::string hub_output_dir_;  // the hub's stdout and stderr
 };
 
-/// Copies the config folder `source` to `<home>/config` with the executor's telemetry_timeout_s
-/// at 0.6 s instead of the shipped 0.125 s (see the definition for why) and returns that path.
-/// @throws std::runtime_error if the copy fails or executor.yaml has no such key.
+/// Copies the config folder `source` (the shipped settings) to `<home>/config` and returns that path.
+/// @throws std::filesystem::filesystem_error if the copy fails.
 std::string MakeLabConfig(const std::string& source, const std::string& home);
 
 /// What a receiver got of each vehicle's telemetry in a window.
