@@ -69,5 +69,10 @@ if(RETARGET_BENCHMARKS)
   if(NOT RETARGET_UNIT_ONLY)
     target_link_libraries(retarget_bench_plant_sim PRIVATE retarget_plant_sim_node retarget_test_support)
     target_compile_definitions(retarget_bench_plant_sim PRIVATE RETARGET_BENCH_WITH_DDS)
+    # Fleet scale (issue 10): 100-1,000 vehicles at the shipped telemetry rate, real-time ratio
+    # and where the time goes (CVODE, telemetry messages, DDS writes), idle and slewing.
+    add_executable(retarget_bench_plant_sim_scale bench/plant_sim_scale_bench.cpp)
+    target_link_libraries(retarget_bench_plant_sim_scale PRIVATE
+      retarget_plant_sim_node retarget_planner retarget_test_support CLI11::CLI11)
   endif()
 endif()

@@ -92,9 +92,9 @@ int Main(int argc, char** argv) {
 
     const plant_sim_node::NodeCounters c = node.counters();
     log::Info("stopped at simulation time {:.6f}: {} telemetry samples, {} commands accepted, {} refused, {} late "
-              "samples, {} vehicle faults",
+              "samples (largest lag behind real time {:.3f} s), {} vehicle faults",
               node.sim_time(), c.telemetry_samples, c.commands_accepted, c.commands_refused, c.late_samples,
-              c.vehicle_faults);
+              c.max_lag_s, c.vehicle_faults);
     return node.failed() ? 1 : 0;
   } catch (const std::exception& e) {
     log::Error("{}", e.what());

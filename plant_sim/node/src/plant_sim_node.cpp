@@ -18,6 +18,11 @@ using Clock = std::chrono::steady_clock;
 using Seconds = std::chrono::duration<double>;
 
 constexpr auto kMaxWait = std::chrono::milliseconds(50);
+constexpr auto kBehindReportInterval = std::chrono::seconds(10);
+
+std::uint64_t Nanoseconds(Clock::duration d) {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(d).count());
+}
 
 sim::PlantSimulation BuildPlant(const config::Fleet& fleet, const sim::PlantSimSettings& settings) {
   if (fleet.vehicles.empty()) throw std::invalid_argument("plant_sim: the fleet has no vehicles");
@@ -168,37 +173,77 @@ NodeCounters PlantSimNode::counters() const {
   c.commands_refused = commands_refused_.load();
   c.late_samples = late_samples_.load();
   c.vehicle_faults = vehicle_faults_.load();
+  c.lag_s = lag_s_.load();
+  c.max_lag_s = max_lag_s_.load();
   return c;
+}
+
+NodeTimings PlantSimNode::timings() const {
+  NodeTimings t;
+  t.integrate_s = 1e-9 * static_cast<double>(integrate_ns_.load());
+  t.fill_s = 1e-9 * static_cast<double>(fill_ns_.load());
+  t.write_s = 1e-9 * static_cast<double>(write_ns_.load());
+  t.commands_s = 1e-9 * static_cast<double>(commands_ns_.load());
+  t.steps = steps_.load();
+  return t;
 }
 
 void PlantSimNode::Run(const std::function<bool()>& keep_running) {
   const double rate = settings_.telemetry_rate_hz;
   const double rtf = settings_.real_time_factor;
   const bool paced = !settings_.as_fast_as_possible;
+  const double wall_period_s = 1.0 / (rate * rtf);
   AdvanceAndPublish(0.0);
   log::Info("ready: {} vehicles, telemetry {:g} per time unit, {}", plant_.size(), rate,
             paced ? "real-time factor " + Fixed(rtf) : std::string("as fast as possible"));
 
   const Clock::time_point wall_start = Clock::now();
+  // Falling behind real time: reported when a sample is more than a period late, then at most
+  // every kBehindReportInterval while it stays behind, and once when it has caught up.
+  bool behind = false;
+  Clock::time_point next_behind_report = wall_start;
   while (keep_running()) {
     const double next_time = static_cast<double>(sample_index_ + 1) / rate;
     if (!paced) {
-      RefuseInvalidCommands();
-      for (const msg::TorqueCommand& c : commands_.TakeAll()) ApplyCommand(c, sim_time_.load());
+      TakeCommands(sim_time_.load());
     } else {
       const Clock::time_point due =
           wall_start + std::chrono::duration_cast<Clock::duration>(Seconds(next_time / rtf));
       for (Clock::time_point now = Clock::now(); now < due; now = Clock::now()) {
         if (!keep_running()) return;
-        RefuseInvalidCommands();
+        TakeCommands(sim_time_.load(), /*take_valid=*/false);
         const auto wait = std::min<Clock::duration>(due - now, kMaxWait);
         if (std::optional<msg::TorqueCommand> c = commands_.WaitFor(wait)) {
           // The simulation time this wall instant stands for, within the current step.
           const double elapsed = Seconds(Clock::now() - wall_start).count() * rtf;
+          const Clock::time_point start = Clock::now();
           ApplyCommand(*c, std::clamp(elapsed, sim_time_.load(), next_time));
+          commands_ns_ += Nanoseconds(Clock::now() - start);
         }
       }
-      if (Clock::now() - due > Seconds(1.0 / (rate * rtf))) ++late_samples_;
+      // Behind real time the wait above does not run: take the commands here (at the sample
+      // instant being computed, the earliest the plant can still honour), so they are never
+      // starved while the plant catches up.
+      TakeCommands(next_time);
+      const Clock::time_point now = Clock::now();
+      const double lag_s = std::max(0.0, Seconds(now - due).count());
+      lag_s_ = lag_s;
+      if (lag_s > max_lag_s_.load()) max_lag_s_ = lag_s;
+      if (lag_s > wall_period_s) {
+        ++late_samples_;
+        if (!behind || now >= next_behind_report) {
+          log::Warn("behind real time: sample at t = {:.3f} computed {:.3f} s late ({:.1f} periods; {} late samples "
+                    "so far, largest lag {:.3f} s); {} vehicles, {:.0f} % of the last step in CVODE",
+                    next_time, lag_s, lag_s / wall_period_s, late_samples_.load(), max_lag_s_.load(), plant_.size(),
+                    IntegrateShare());
+          next_behind_report = now + kBehindReportInterval;
+        }
+        behind = true;
+      } else if (behind && lag_s < 0.5 * wall_period_s) {
+        log::Info("back on real time at t = {:.3f} ({} late samples so far, largest lag {:.3f} s)", next_time,
+                  late_samples_.load(), max_lag_s_.load());
+        behind = false;
+      }
     }
     ++sample_index_;
     AdvanceAndPublish(next_time);
@@ -206,12 +251,25 @@ void PlantSimNode::Run(const std::function<bool()>& keep_running) {
 }
 
 double PlantSimNode::Step() {
-  RefuseInvalidCommands();
-  for (const msg::TorqueCommand& c : commands_.TakeAll()) ApplyCommand(c, sim_time_.load());
+  TakeCommands(sim_time_.load());
   ++sample_index_;
   const double next_time = static_cast<double>(sample_index_) / settings_.telemetry_rate_hz;
   AdvanceAndPublish(next_time);
   return next_time;
+}
+
+void PlantSimNode::TakeCommands(double sim_now, bool take_valid) {
+  const Clock::time_point start = Clock::now();
+  RefuseInvalidCommands();
+  if (take_valid) {
+    for (const msg::TorqueCommand& c : commands_.TakeAll()) ApplyCommand(c, sim_now);
+  }
+  commands_ns_ += Nanoseconds(Clock::now() - start);
+}
+
+double PlantSimNode::IntegrateShare() const {
+  const double total = last_step_s_.load();
+  return total > 0.0 ? 100.0 * last_integrate_s_.load() / total : 0.0;
 }
 
 void PlantSimNode::ApplyCommand(const msg::TorqueCommand& m, double sim_now) {
@@ -268,7 +326,10 @@ void PlantSimNode::RefuseInvalidCommands() {
 }
 
 void PlantSimNode::AdvanceAndPublish(double time) {
-  for (const sim::VehicleFault& f : plant_.AdvanceTo(time)) {
+  const Clock::time_point start = Clock::now();
+  const std::vector<sim::VehicleFault> faults = plant_.AdvanceTo(time);
+  const Clock::time_point integrated = Clock::now();
+  for (const sim::VehicleFault& f : faults) {
     ++vehicle_faults_;
     const std::size_t index = plant_.IndexOf(f.vehicle_id);
     const std::uint64_t command_id = plant_.vehicle(index).active_command_id();
@@ -276,12 +337,28 @@ void PlantSimNode::AdvanceAndPublish(double time) {
     PublishStatus(f.vehicle_id, 0, command_id, msg::RetargetState::COMMAND_REFUSED,
                   "integration failed, vehicle stopped: " + f.reason, 0.0, msg::CommandRefusal::REFUSAL_VEHICLE_FAULTED);
   }
+  // Filled first, then written: the two are timed apart (NodeTimings).
+  const Clock::time_point fill_start = Clock::now();
   const double stamp = dds::WallClockSeconds();
+  messages_.resize(plant_.size());
+  message_vehicles_.clear();
   for (std::size_t i = 0; i < plant_.size(); ++i) {
     if (plant_.faulted(i)) continue;
-    if (telemetry_[i].Write(ToMessage(plant_.Sample(i), stamp))) ++telemetry_samples_;
+    messages_[message_vehicles_.size()] = ToMessage(plant_.Sample(i), stamp);
+    message_vehicles_.push_back(i);
   }
+  const Clock::time_point filled = Clock::now();
+  for (std::size_t k = 0; k < message_vehicles_.size(); ++k) {
+    if (telemetry_[message_vehicles_[k]].Write(messages_[k])) ++telemetry_samples_;
+  }
+  const Clock::time_point written = Clock::now();
   sim_time_ = time;
+  integrate_ns_ += Nanoseconds(integrated - start);
+  fill_ns_ += Nanoseconds(filled - fill_start);
+  write_ns_ += Nanoseconds(written - filled);
+  ++steps_;
+  last_integrate_s_ = Seconds(integrated - start).count();
+  last_step_s_ = Seconds(written - start).count();
 }
 
 void PlantSimNode::PublishStatus(const std::string& vehicle_id, std::uint64_t request_id,

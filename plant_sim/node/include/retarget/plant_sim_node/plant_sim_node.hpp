@@ -50,6 +50,20 @@ struct NodeCounters {
   std::uint64_t commands_refused = 0;   ///< commands refused (REJECTED status published)
   std::uint64_t late_samples = 0;       ///< samples published more than one period late (wall)
   std::uint64_t vehicle_faults = 0;     ///< vehicles whose integration failed
+  /// Paced loop: how far behind real time the latest sample instant was published, wall
+  /// seconds (0 when on time), and the largest such lag so far.
+  double lag_s = 0.0;
+  double max_lag_s = 0.0;
+};
+
+/// Where the loop's time went, wall seconds since construction (readable from any thread).
+/// One step = one sample instant: advance every vehicle, then publish every sample.
+struct NodeTimings {
+  double integrate_s = 0.0;  ///< PlantSimulation::AdvanceTo: CVODE, every vehicle
+  double fill_s = 0.0;       ///< PlantSimulation::Sample and ToMessage, every vehicle
+  double write_s = 0.0;      ///< Writer::Write of every sample (serialisation and transport)
+  double commands_s = 0.0;   ///< commands taken, applied or refused, their status written
+  std::uint64_t steps = 0;   ///< sample instants published
 };
 
 /// The plant_sim node: one PlantSimulation, one command reader, a telemetry writer per vehicle
@@ -73,6 +87,10 @@ class PlantSimNode {
   /// the sample at t = 0, prints "plant_sim: ready", then for each sample k advances every
   /// vehicle to k / rate and publishes, sleeping until that sample's wall time and applying
   /// commands as they arrive in between. Checks keep_running at least every 50 ms.
+  /// Behind real time (the previous step took longer than a period) it does not sleep: it
+  /// takes the queued commands, computes the next sample at once, counts a sample more than
+  /// a period late in late_samples and its lag in lag_s / max_lag_s, and logs a warning when
+  /// it falls behind (then at most every 10 s while behind) and a line when it has caught up.
   void Run(const std::function<bool()>& keep_running);
 
   /// Runs Run() on a thread of its own until Stop(). If the loop throws, the error is
@@ -91,11 +109,16 @@ class PlantSimNode {
   /// Simulation time of the latest published sample, time unit.
   double sim_time() const { return sim_time_.load(); }
   NodeCounters counters() const;
+  NodeTimings timings() const;
   /// The simulation (read it only while no loop runs).
   const sim::PlantSimulation& plant() const { return plant_; }
 
  private:
   void ApplyCommand(const msg::TorqueCommand& command, double sim_now);
+  // Answers the invalid commands and (take_valid) applies every queued command at sim_now; timed.
+  void TakeCommands(double sim_now, bool take_valid = true);
+  // Share of the latest step spent integrating, percent (for the behind-real-time report).
+  double IntegrateShare() const;
   // Answers each command that failed the reader's validation with COMMAND_REFUSED.
   void RefuseInvalidCommands();
   void AdvanceAndPublish(double time);
@@ -123,6 +146,9 @@ class PlantSimNode {
   // the executor's watchdog aborting). Per vehicle, only an older sample of the same vehicle is
   // dropped, which is what KEEP_LAST 1 wants anyway (samples of one vehicle are a period apart).
   std::vector<dds::Writer<msg::Telemetry>> telemetry_;
+  // The messages of one sample instant (filled, then written: timed apart), and their vehicles.
+  std::vector<msg::Telemetry> messages_;
+  std::vector<std::size_t> message_vehicles_;
   dds::Writer<msg::RetargetStatus> status_;
 
   std::atomic<std::uint64_t> telemetry_samples_{0};
@@ -130,6 +156,16 @@ class PlantSimNode {
   std::atomic<std::uint64_t> commands_refused_{0};
   std::atomic<std::uint64_t> late_samples_{0};
   std::atomic<std::uint64_t> vehicle_faults_{0};
+  std::atomic<double> lag_s_{0.0};
+  std::atomic<double> max_lag_s_{0.0};
+  // NodeTimings in nanoseconds.
+  std::atomic<std::uint64_t> integrate_ns_{0};
+  std::atomic<std::uint64_t> fill_ns_{0};
+  std::atomic<std::uint64_t> write_ns_{0};
+  std::atomic<std::uint64_t> commands_ns_{0};
+  std::atomic<std::uint64_t> steps_{0};
+  std::atomic<double> last_integrate_s_{0.0};
+  std::atomic<double> last_step_s_{0.0};
 
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> failed_{false};
