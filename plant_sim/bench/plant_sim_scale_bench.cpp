@@ -23,11 +23,14 @@
 //            (ratio < 1 keeps real time), and its breakdown (PlantSimNode::timings()):
 //              cvode     PlantSimulation::AdvanceTo (every vehicle to the sample instant)
 //              fill      PlantSimulation::Sample + ToMessage (the Telemetry messages)
+//              commands  commands taken and applied (and their COMMAND_ACCEPTED status written)
+//              wait      the simulation thread waiting for the publisher thread
+//              other     the rest of Step()
+//            on the node's simulation thread, and on its publisher thread, in parallel:
 //              write     Writer::Write, every sample (of which serialise: the Telemetry CDR
 //                        serialisation alone, measured apart on the same messages)
-//              commands  commands taken and applied (and their COMMAND_ACCEPTED status written)
-//              other     the rest of Step()
-//            and the CVODE work (internal steps and restarts per vehicle per simulated second).
+//            the CPU time of the simulation thread (this one) and of the whole process, and the
+//            CVODE work (internal steps and restarts per vehicle per simulated second).
 //   paced    the node's real-time loop (PlantSimNode::Start(), real-time factor 1) for
 //            --paced-seconds wall seconds, vehicles slewing as above: late samples (more than a
 //            period late), the largest lag behind real time, this process's CPU share.
@@ -274,7 +277,7 @@ double SerialiseSeconds() {
 }
 
 struct Unpaced {
-  std::vector<double> wall, cvode, fill, write, commands, other, client, plant_cpu, process_cpu;
+  std::vector<double> wall, cvode, fill, write, commands, wait, other, client, plant_cpu, process_cpu;
   double steps_per_vehicle = 0.0, restarts_per_vehicle = 0.0, delivered = 0.0;
   std::uint64_t accepted = 0, refused = 0;
 };
@@ -319,8 +322,11 @@ Unpaced RunUnpaced(Rig& rig, const sim::PlantSimSettings& settings, int seconds,
     out.fill.push_back(t1.fill_s - t0.fill_s);
     out.write.push_back(t1.write_s - t0.write_s);
     out.commands.push_back(t1.commands_s - t0.commands_s);
-    out.other.push_back(out.wall.back() - out.cvode.back() - out.fill.back() - out.write.back() -
-                        out.commands.back());
+    out.wait.push_back(t1.publish_wait_s - t0.publish_wait_s);
+    // The writes run on the node's publisher thread, in parallel with the rest (the wait for
+    // it is on the simulation thread).
+    out.other.push_back(out.wall.back() - out.cvode.back() - out.fill.back() - out.commands.back() -
+                        out.wait.back());
   }
   const std::pair<long, long> work1 = work();
   const double vs = static_cast<double>(node.plant().size()) * seconds;
@@ -340,12 +346,13 @@ void PrintUnpaced(const char* mode, const Unpaced& u, double serialise_s) {
   auto share = [wall](const std::vector<double>& v) { return 100.0 * Median(v) / wall; };
   std::printf("  %-8s wall %7.1f ms per simulated s (real-time ratio %.3f, worst second %.3f)\n", mode, 1e3 * wall,
               wall, Max(u.wall));
-  std::printf("           cvode %7.1f ms (%4.1f %%)  fill %6.1f ms (%4.1f %%)  write %7.1f ms (%4.1f %%; of which "
-              "serialise ~%.1f ms)\n",
-              ms(u.cvode), share(u.cvode), ms(u.fill), share(u.fill), ms(u.write), share(u.write), 1e3 * serialise_s);
-  std::printf("           commands %6.1f ms (%4.1f %%)  other %6.1f ms  | client (writing commands, not the plant) "
-              "%.1f ms\n",
-              ms(u.commands), share(u.commands), ms(u.other), ms(u.client));
+  std::printf("           simulation thread: cvode %7.1f ms (%4.1f %%)  fill %6.1f ms (%4.1f %%)  commands %6.1f ms "
+              "(%4.1f %%)  waiting for the publisher %6.1f ms (%4.1f %%)  other %6.1f ms\n",
+              ms(u.cvode), share(u.cvode), ms(u.fill), share(u.fill), ms(u.commands), share(u.commands), ms(u.wait),
+              share(u.wait), ms(u.other));
+  std::printf("           publisher thread:  write %7.1f ms (%4.1f %% of the wall time; of which serialise ~%.1f ms) "
+              "| client (writing commands, not the plant) %.1f ms\n",
+              ms(u.write), share(u.write), 1e3 * serialise_s, ms(u.client));
   std::printf("           CPU per simulated s: plant thread %.1f ms, whole process %.1f ms (DDS threads and the "
               "client's telemetry reader included)\n",
               ms(u.plant_cpu), ms(u.process_cpu));
@@ -386,11 +393,11 @@ void RunPaced(const config::Fleet& fleet, const std::map<core::Model, Schedule>&
                            static_cast<double>(std::max<std::uint64_t>(1, c.telemetry_samples - published0));
   const double expected = std::floor(wall * settings.telemetry_rate_hz * settings.real_time_factor);
   std::printf("  paced    %.1f wall s: simulation reached t = %.2f, %llu late samples of ~%.0f instants, largest lag "
-              "%.3f s, lag at the end %.3f s; plant loop busy %.0f %% of the wall time; process CPU %.0f %% (of one "
+              "%.3f s, lag at the end %.3f s; simulation thread busy %.0f %% of the wall time; process CPU %.0f %% (of one "
               "core), RSS %.0f MiB; %llu commands accepted, %llu refused; telemetry delivered %.3f\n",
               wall, sim_end, static_cast<unsigned long long>(c.late_samples), expected, c.max_lag_s, c.lag_s,
-              100.0 * (t1.integrate_s + t1.fill_s + t1.write_s + t1.commands_s - t0.integrate_s - t0.fill_s -
-                       t0.write_s - t0.commands_s) /
+              100.0 * (t1.integrate_s + t1.fill_s + t1.commands_s + t1.publish_wait_s - t0.integrate_s - t0.fill_s -
+                       t0.commands_s - t0.publish_wait_s) /
                   wall,
               100.0 * cpu / wall, RssMiB(), static_cast<unsigned long long>(c.commands_accepted),
               static_cast<unsigned long long>(c.commands_refused), delivered);

@@ -143,9 +143,55 @@ PlantSimNode::PlantSimNode(dds::Participant& participant, const config::Fleet& f
   const dds::WriterOptions telemetry_options = TelemetryWriterOptions(settings);
   telemetry_.reserve(plant_.size());
   for (std::size_t i = 0; i < plant_.size(); ++i) telemetry_.emplace_back(participant, telemetry_options);
+  publisher_ = std::thread([this] { PublishLoop(); });
 }
 
-PlantSimNode::~PlantSimNode() { Stop(); }
+PlantSimNode::~PlantSimNode() {
+  Stop();
+  {
+    std::lock_guard<std::mutex> lock(publish_mutex_);
+    publisher_stop_ = true;
+  }
+  publish_cv_.notify_all();
+  publisher_.join();  // after writing what was handed off
+}
+
+void PlantSimNode::PublishLoop() {
+  Batch writing;
+  std::unique_lock<std::mutex> lock(publish_mutex_);
+  while (true) {
+    publish_cv_.wait(lock, [this] { return queued_full_ || publisher_stop_; });
+    if (!queued_full_) return;  // stopping, nothing left
+    std::swap(writing, queued_);
+    queued_full_ = false;
+    publisher_busy_ = true;
+    publish_cv_.notify_all();
+    lock.unlock();
+    const Clock::time_point start = Clock::now();
+    for (std::size_t k = 0; k < writing.vehicles.size(); ++k) {
+      if (telemetry_[writing.vehicles[k]].Write(writing.messages[k])) ++telemetry_samples_;
+    }
+    write_ns_ += Nanoseconds(Clock::now() - start);
+    lock.lock();
+    publisher_busy_ = false;
+    publish_cv_.notify_all();
+  }
+}
+
+void PlantSimNode::HandOff() {
+  const Clock::time_point start = Clock::now();
+  std::unique_lock<std::mutex> lock(publish_mutex_);
+  publish_cv_.wait(lock, [this] { return !queued_full_; });
+  publish_wait_ns_ += Nanoseconds(Clock::now() - start);
+  std::swap(filling_, queued_);
+  queued_full_ = true;
+  publish_cv_.notify_all();
+}
+
+void PlantSimNode::FlushTelemetry() {
+  std::unique_lock<std::mutex> lock(publish_mutex_);
+  publish_cv_.wait(lock, [this] { return !queued_full_ && !publisher_busy_; });
+}
 
 void PlantSimNode::Start() {
   if (thread_.joinable()) return;
@@ -164,6 +210,7 @@ void PlantSimNode::Start() {
 void PlantSimNode::Stop() {
   stop_requested_ = true;
   if (thread_.joinable()) thread_.join();
+  FlushTelemetry();
 }
 
 NodeCounters PlantSimNode::counters() const {
@@ -184,6 +231,7 @@ NodeTimings PlantSimNode::timings() const {
   t.fill_s = 1e-9 * static_cast<double>(fill_ns_.load());
   t.write_s = 1e-9 * static_cast<double>(write_ns_.load());
   t.commands_s = 1e-9 * static_cast<double>(commands_ns_.load());
+  t.publish_wait_s = 1e-9 * static_cast<double>(publish_wait_ns_.load());
   t.steps = steps_.load();
   return t;
 }
@@ -337,28 +385,26 @@ void PlantSimNode::AdvanceAndPublish(double time) {
     PublishStatus(f.vehicle_id, 0, command_id, msg::RetargetState::COMMAND_REFUSED,
                   "integration failed, vehicle stopped: " + f.reason, 0.0, msg::CommandRefusal::REFUSAL_VEHICLE_FAULTED);
   }
-  // Filled first, then written: the two are timed apart (NodeTimings).
+  // Filled here, written by the publisher thread (PublishLoop).
   const Clock::time_point fill_start = Clock::now();
   const double stamp = dds::WallClockSeconds();
-  messages_.resize(plant_.size());
-  message_vehicles_.clear();
+  filling_.messages.resize(plant_.size());
+  filling_.vehicles.clear();
   for (std::size_t i = 0; i < plant_.size(); ++i) {
     if (plant_.faulted(i)) continue;
-    messages_[message_vehicles_.size()] = ToMessage(plant_.Sample(i), stamp);
-    message_vehicles_.push_back(i);
+    filling_.messages[filling_.vehicles.size()] = ToMessage(plant_.Sample(i), stamp);
+    filling_.vehicles.push_back(i);
   }
+  filling_.messages.resize(filling_.vehicles.size());
   const Clock::time_point filled = Clock::now();
-  for (std::size_t k = 0; k < message_vehicles_.size(); ++k) {
-    if (telemetry_[message_vehicles_[k]].Write(messages_[k])) ++telemetry_samples_;
-  }
-  const Clock::time_point written = Clock::now();
+  HandOff();
+  const Clock::time_point handed = Clock::now();
   sim_time_ = time;
   integrate_ns_ += Nanoseconds(integrated - start);
   fill_ns_ += Nanoseconds(filled - fill_start);
-  write_ns_ += Nanoseconds(written - filled);
   ++steps_;
   last_integrate_s_ = Seconds(integrated - start).count();
-  last_step_s_ = Seconds(written - start).count();
+  last_step_s_ = Seconds(handed - start).count();
 }
 
 void PlantSimNode::PublishStatus(const std::string& vehicle_id, std::uint64_t request_id,

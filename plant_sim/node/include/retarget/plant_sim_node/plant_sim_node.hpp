@@ -6,7 +6,9 @@
 //         so the newest command of a previous run (which the writer keeps for durable
 //         readers) is in another time base and must never be executed.
 // Writes: retarget/telemetry (Telemetry of every vehicle at each sample time, a fixed rate in
-//         simulation time, one writer per vehicle: see telemetry_),
+//         simulation time, one writer per vehicle: see telemetry_; written by a publisher
+//         thread of the node, in parallel with the simulation of the next instant: see
+//         publisher_),
 //         retarget/status (RetargetStatus, source "plant_sim"): REJECTED
 //         with the reason for every refused command (unknown vehicle, torque beyond the
 //         limit, NaN, overlapping or non-increasing segments, start already past, ...),
@@ -26,8 +28,10 @@
 #include "retarget/sim/settings.hpp"
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <functional>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -61,8 +65,13 @@ struct NodeCounters {
 struct NodeTimings {
   double integrate_s = 0.0;  ///< PlantSimulation::AdvanceTo: CVODE, every vehicle
   double fill_s = 0.0;       ///< PlantSimulation::Sample and ToMessage, every vehicle
-  double write_s = 0.0;      ///< Writer::Write of every sample (serialisation and transport)
+  /// Writer::Write of every sample (serialisation and transport), on the publisher thread,
+  /// in parallel with the simulation thread's next instant.
+  double write_s = 0.0;
   double commands_s = 0.0;   ///< commands taken, applied or refused, their status written
+  /// Simulation thread waiting for the publisher thread to take an instant's samples (the
+  /// previous instant's were still being written): > 0 when the writes are the bottleneck.
+  double publish_wait_s = 0.0;
   std::uint64_t steps = 0;   ///< sample instants published
 };
 
@@ -77,7 +86,8 @@ class PlantSimNode {
   /// vehicle or settings, dds::DdsError when DDS cannot be set up.
   PlantSimNode(dds::Participant& participant, const config::Fleet& fleet,
                const sim::PlantSimSettings& settings);
-  /// Stops the loop thread if Start() started one.
+  /// Stops the loop thread if Start() started one, writes the samples handed off and stops
+  /// the publisher thread.
   ~PlantSimNode();
 
   PlantSimNode(const PlantSimNode&) = delete;
@@ -102,9 +112,13 @@ class PlantSimNode {
   bool failed() const { return failed_.load(); }
 
   /// One unpaced step (benchmarks; never mix with Run()): applies every queued command at the
-  /// current simulation time, advances every vehicle to the next sample time and publishes
-  /// its telemetry. Returns the new simulation time.
+  /// current simulation time, advances every vehicle to the next sample time and hands its
+  /// telemetry to the publisher thread (FlushTelemetry() waits until it is written). Returns
+  /// the new simulation time.
   double Step();
+
+  /// Waits until every sample handed to the publisher thread so far is written.
+  void FlushTelemetry();
 
   /// Simulation time of the latest published sample, time unit.
   double sim_time() const { return sim_time_.load(); }
@@ -146,9 +160,27 @@ class PlantSimNode {
   // the executor's watchdog aborting). Per vehicle, only an older sample of the same vehicle is
   // dropped, which is what KEEP_LAST 1 wants anyway (samples of one vehicle are a period apart).
   std::vector<dds::Writer<msg::Telemetry>> telemetry_;
-  // The messages of one sample instant (filled, then written: timed apart), and their vehicles.
-  std::vector<msg::Telemetry> messages_;
-  std::vector<std::size_t> message_vehicles_;
+
+  // The publisher thread writes the telemetry of one sample instant while the simulation
+  // thread computes the next: the loop takes max(simulation, writes) per instant, not their
+  // sum (each Write is a datagram per matched reader: at 1,000 vehicles the largest term,
+  // retarget_bench_plant_sim_scale). The samples are filled on the simulation thread, so
+  // their content is that instant's; one thread writes them, in vehicle order, to each
+  // vehicle's own writer as before. At most one instant waits while another is written:
+  // the simulation thread waits (publish_wait_s) rather than queueing more.
+  struct Batch {
+    std::vector<msg::Telemetry> messages;
+    std::vector<std::size_t> vehicles;  // index in plant_ of each message
+  };
+  void PublishLoop();
+  void HandOff();  // filling_ to queued_, waiting while queued_ is full
+  Batch filling_;  // simulation thread
+  Batch queued_;   // guarded by publish_mutex_
+  bool queued_full_ = false;
+  bool publisher_busy_ = false;
+  bool publisher_stop_ = false;
+  std::mutex publish_mutex_;
+  std::condition_variable publish_cv_;
   dds::Writer<msg::RetargetStatus> status_;
 
   std::atomic<std::uint64_t> telemetry_samples_{0};
@@ -163,6 +195,7 @@ class PlantSimNode {
   std::atomic<std::uint64_t> fill_ns_{0};
   std::atomic<std::uint64_t> write_ns_{0};
   std::atomic<std::uint64_t> commands_ns_{0};
+  std::atomic<std::uint64_t> publish_wait_ns_{0};
   std::atomic<std::uint64_t> steps_{0};
   std::atomic<double> last_integrate_s_{0.0};
   std::atomic<double> last_step_s_{0.0};
@@ -170,6 +203,7 @@ class PlantSimNode {
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> failed_{false};
   std::thread thread_;
+  std::thread publisher_;  // started last in the constructor
 };
 
 }  // namespace retarget::plant_sim_node
