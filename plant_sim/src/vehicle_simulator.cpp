@@ -449,8 +449,18 @@ CommandOutcome VehicleSimulator::ApplyCommand(std::uint64_t command_id,
   kept.insert(kept.end(), segments.begin(), segments.end());
   s.pending = std::move(kept);
   s.active_command_id = command_id;
-  s.restart_needed = true;  // the torque from now on may differ from what CVODE integrated
-  s.SelectControl();
+  // A command that leaves the torque in force now unchanged up to its next boundary (it starts
+  // later, or with the same torque) needs no restart: CVODE's history is still the trajectory
+  // under that torque up to that boundary, where AdvanceTo stops as always. Unless CVODE has
+  // already stepped beyond that boundary (it stops only at the previous one): then restart.
+  // (Saves a restart, and its small first steps, per command queued ahead: ~1 in 4 at a fleet.)
+  const bool restart_before = s.restart_needed;
+  s.SelectControl();  // sets restart_needed when the torque now changes
+  if (!restart_before && !s.restart_needed && s.stepped_since_restart) {
+    realtype reached = 0.0;
+    s.Check("CVodeGetCurrentTime", CVodeGetCurrentTime(s.cvode, &reached));
+    if (reached > s.NextBoundary()) s.restart_needed = true;
+  }
   return CommandOutcome{CommandRefusal::kNone,
                         "accepted " + std::to_string(count) + " segments from t = " +
                             Num(first_start) + " to t = " + Num(last_end)};

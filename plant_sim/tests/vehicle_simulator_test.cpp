@@ -2,6 +2,7 @@
 // the analytic minimum-time slews of models A and B (paper Eqs. (27)-(32)), exact
 // application of segment boundaries, command refusals, and invariants at zero torque.
 #include "retarget/sim/vehicle_simulator.hpp"
+#include "retarget/sim/analytic_slew.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -325,6 +326,49 @@ TEST(VehicleSimulatorTest, LockedJointEntryOfACommandIsIgnored) {
   with_u2.AdvanceTo(2.0);
   without.AdvanceTo(2.0);
   EXPECT_EQ(with_u2.state(), without.state());
+}
+
+// The executor queues a vehicle's next schedule while the current one runs. A command that
+// leaves the torque in force unchanged up to its first segment restarts nothing: CVODE's
+// history is still the trajectory under that torque; the pair of slews lands on the closed form.
+TEST(VehicleSimulatorTest, CommandQueuedAheadNeedsNoRestart) {
+  const core::Vehicle vehicle = PaperVehicle(core::Model::A);
+  const double psi = kPi / 2.0;
+  const AnalyticSlew there = BangBangSlew(vehicle, core::State::Zero(), psi, 0.0);
+  const double tf = there.final_time;
+  VehicleSimulator sim("a", vehicle, core::State::Zero());
+  ASSERT_TRUE(sim.ApplyCommand(1, there.segments).accepted());
+  sim.AdvanceTo(tf / 4);
+  const long restarts = sim.statistics().restarts;  // the command at 0
+  EXPECT_EQ(restarts, 1);
+  // Back again, from the end of the first slew: its first torque (-1) is the one in force then.
+  const AnalyticSlew back = BangBangSlew(vehicle, core::State(psi, 0.0, 0.0, 0.0), -psi, tf);
+  ASSERT_EQ(back.segments.front().u1, there.segments.back().u1);
+  ASSERT_TRUE(sim.ApplyCommand(2, back.segments).accepted());
+  sim.AdvanceTo(tf / 3);
+  EXPECT_EQ(sim.statistics().restarts, restarts) << "queued ahead, yet CVODE restarted";
+  sim.AdvanceTo(tf);
+  EXPECT_NEAR(sim.state()(0), psi, 1e-9);
+  EXPECT_NEAR(sim.state()(1), 0.0, 1e-9);
+  sim.AdvanceTo(2.0 * tf + 1.0);
+  EXPECT_NEAR(sim.state()(0), 0.0, 1e-9);
+  EXPECT_NEAR(sim.state()(1), 0.0, 1e-9);
+  // The switch at tf/2, the end at 2 tf; none at tf (same torque) nor for the queued command.
+  EXPECT_EQ(sim.statistics().restarts, 4);
+}
+
+// The same torque now but a boundary CVODE has already stepped beyond (it stops only at the
+// segments' boundaries, and outputs between them by interpolation): it must restart there.
+TEST(VehicleSimulatorTest, CommandWithABoundaryBehindTheIntegratorRestartsIt) {
+  const core::Vehicle vehicle = PaperVehicle(core::Model::A);  // theta1'' = u1 / 2 at theta2 = 0
+  VehicleSimulator sim("a", vehicle, core::State::Zero());
+  ASSERT_TRUE(sim.ApplyCommand(1, {{0.0, 4.0, 1.0, 0.0}}).accepted());
+  sim.AdvanceTo(1.0);
+  const double t1 = 1.0 + 1e-6;  // CVODE's steps are far longer at this tolerance
+  ASSERT_TRUE(sim.ApplyCommand(2, {{t1, 2.0 * t1, -1.0, 0.0}}).accepted());
+  ASSERT_NO_THROW(sim.AdvanceTo(2.0 * t1 + 1.0));
+  EXPECT_NEAR(sim.state()(0), 0.5 * t1 * t1, 1e-9);  // accelerated for t1, decelerated for t1
+  EXPECT_NEAR(sim.state()(1), 0.0, 1e-9);
 }
 
 // Zero torque: kinetic energy (and, for model C, angular momentum about the shoulder)
