@@ -60,6 +60,11 @@ if(NOT RETARGET_UNIT_ONLY AND BUILD_TESTING)
     LINK retarget_plant_sim_node
     PROCESSES plant_sim
     TIMEOUT 120)
+  # The node's real-time loop stalled once: its late samples and lag are counted.
+  retarget_add_integration_test(plant_sim.node_lag
+    SOURCES tests/plant_sim_node_lag_test.cpp
+    LINK retarget_plant_sim_node
+    TIMEOUT 60)
 endif()
 
 if(RETARGET_BENCHMARKS)
