@@ -6,7 +6,9 @@
 //         so the newest command of a previous run (which the writer keeps for durable
 //         readers) is in another time base and must never be executed.
 // Writes: retarget/telemetry (Telemetry of every vehicle at each sample time, a fixed rate in
-//         simulation time, one writer per vehicle: see telemetry_),
+//         simulation time, one writer per vehicle: see telemetry_; written by a publisher
+//         thread of the node, in parallel with the simulation of the next instant: see
+//         publisher_),
 //         retarget/status (RetargetStatus, source "plant_sim"): REJECTED
 //         with the reason for every refused command (unknown vehicle, torque beyond the
 //         limit, NaN, overlapping or non-increasing segments, start already past, ...),
@@ -26,8 +28,10 @@
 #include "retarget/sim/settings.hpp"
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <functional>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -50,6 +54,25 @@ struct NodeCounters {
   std::uint64_t commands_refused = 0;   ///< commands refused (REJECTED status published)
   std::uint64_t late_samples = 0;       ///< samples published more than one period late (wall)
   std::uint64_t vehicle_faults = 0;     ///< vehicles whose integration failed
+  /// Paced loop: how far behind real time the latest sample instant was published, wall
+  /// seconds (0 when on time), and the largest such lag so far.
+  double lag_s = 0.0;
+  double max_lag_s = 0.0;
+};
+
+/// Where the loop's time went, wall seconds since construction (readable from any thread).
+/// One step = one sample instant: advance every vehicle, then publish every sample.
+struct NodeTimings {
+  double integrate_s = 0.0;  ///< PlantSimulation::AdvanceTo: CVODE, every vehicle
+  double fill_s = 0.0;       ///< PlantSimulation::Sample and ToMessage, every vehicle
+  /// Writer::Write of every sample (serialisation and transport), on the publisher thread,
+  /// in parallel with the simulation thread's next instant.
+  double write_s = 0.0;
+  double commands_s = 0.0;   ///< commands taken, applied or refused, their status written
+  /// Simulation thread waiting for the publisher thread to take an instant's samples (the
+  /// previous instant's were still being written): > 0 when the writes are the bottleneck.
+  double publish_wait_s = 0.0;
+  std::uint64_t steps = 0;   ///< sample instants published
 };
 
 /// The plant_sim node: one PlantSimulation, one command reader, a telemetry writer per vehicle
@@ -63,7 +86,8 @@ class PlantSimNode {
   /// vehicle or settings, dds::DdsError when DDS cannot be set up.
   PlantSimNode(dds::Participant& participant, const config::Fleet& fleet,
                const sim::PlantSimSettings& settings);
-  /// Stops the loop thread if Start() started one.
+  /// Stops the loop thread if Start() started one, writes the samples handed off and stops
+  /// the publisher thread.
   ~PlantSimNode();
 
   PlantSimNode(const PlantSimNode&) = delete;
@@ -73,6 +97,10 @@ class PlantSimNode {
   /// the sample at t = 0, prints "plant_sim: ready", then for each sample k advances every
   /// vehicle to k / rate and publishes, sleeping until that sample's wall time and applying
   /// commands as they arrive in between. Checks keep_running at least every 50 ms.
+  /// Behind real time (the previous step took longer than a period) it does not sleep: it
+  /// takes the queued commands, computes the next sample at once, counts a sample more than
+  /// a period late in late_samples and its lag in lag_s / max_lag_s, and logs a warning when
+  /// it falls behind (then at most every 10 s while behind) and a line when it has caught up.
   void Run(const std::function<bool()>& keep_running);
 
   /// Runs Run() on a thread of its own until Stop(). If the loop throws, the error is
@@ -84,18 +112,27 @@ class PlantSimNode {
   bool failed() const { return failed_.load(); }
 
   /// One unpaced step (benchmarks; never mix with Run()): applies every queued command at the
-  /// current simulation time, advances every vehicle to the next sample time and publishes
-  /// its telemetry. Returns the new simulation time.
+  /// current simulation time, advances every vehicle to the next sample time and hands its
+  /// telemetry to the publisher thread (FlushTelemetry() waits until it is written). Returns
+  /// the new simulation time.
   double Step();
+
+  /// Waits until every sample handed to the publisher thread so far is written.
+  void FlushTelemetry();
 
   /// Simulation time of the latest published sample, time unit.
   double sim_time() const { return sim_time_.load(); }
   NodeCounters counters() const;
+  NodeTimings timings() const;
   /// The simulation (read it only while no loop runs).
   const sim::PlantSimulation& plant() const { return plant_; }
 
  private:
   void ApplyCommand(const msg::TorqueCommand& command, double sim_now);
+  // Answers the invalid commands and (take_valid) applies every queued command at sim_now; timed.
+  void TakeCommands(double sim_now, bool take_valid = true);
+  // Share of the latest step spent integrating, percent (for the behind-real-time report).
+  double IntegrateShare() const;
   // Answers each command that failed the reader's validation with COMMAND_REFUSED.
   void RefuseInvalidCommands();
   void AdvanceAndPublish(double time);
@@ -124,6 +161,27 @@ class PlantSimNode {
   // the executor's watchdog aborting). Per vehicle, only an older sample of the same vehicle is
   // dropped, which is what KEEP_LAST 1 wants anyway (samples of one vehicle are a period apart).
   std::vector<dds::Writer<msg::Telemetry>> telemetry_;
+
+  // The publisher thread writes the telemetry of one sample instant while the simulation
+  // thread computes the next: the loop takes max(simulation, writes) per instant, not their
+  // sum (each Write is a datagram per matched reader: at 1,000 vehicles the largest term,
+  // retarget_bench_plant_sim_scale). The samples are filled on the simulation thread, so
+  // their content is that instant's; one thread writes them, in vehicle order, to each
+  // vehicle's own writer as before. At most one instant waits while another is written:
+  // the simulation thread waits (publish_wait_s) rather than queueing more.
+  struct Batch {
+    std::vector<msg::Telemetry> messages;
+    std::vector<std::size_t> vehicles;  // index in plant_ of each message
+  };
+  void PublishLoop();
+  void HandOff();  // filling_ to queued_, waiting while queued_ is full
+  Batch filling_;  // simulation thread
+  Batch queued_;   // guarded by publish_mutex_
+  bool queued_full_ = false;
+  bool publisher_busy_ = false;
+  bool publisher_stop_ = false;
+  std::mutex publish_mutex_;
+  std::condition_variable publish_cv_;
   dds::Writer<msg::RetargetStatus> status_;
 
   std::atomic<std::uint64_t> telemetry_samples_{0};
@@ -131,10 +189,22 @@ class PlantSimNode {
   std::atomic<std::uint64_t> commands_refused_{0};
   std::atomic<std::uint64_t> late_samples_{0};
   std::atomic<std::uint64_t> vehicle_faults_{0};
+  std::atomic<double> lag_s_{0.0};
+  std::atomic<double> max_lag_s_{0.0};
+  // NodeTimings in nanoseconds.
+  std::atomic<std::uint64_t> integrate_ns_{0};
+  std::atomic<std::uint64_t> fill_ns_{0};
+  std::atomic<std::uint64_t> write_ns_{0};
+  std::atomic<std::uint64_t> commands_ns_{0};
+  std::atomic<std::uint64_t> publish_wait_ns_{0};
+  std::atomic<std::uint64_t> steps_{0};
+  std::atomic<double> last_integrate_s_{0.0};
+  std::atomic<double> last_step_s_{0.0};
 
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> failed_{false};
   std::thread thread_;
+  std::thread publisher_;  // started last in the constructor
 };
 
 }  // namespace retarget::plant_sim_node
