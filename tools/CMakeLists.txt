@@ -42,4 +42,11 @@ if(BUILD_TESTING AND TARGET retarget_cli_online)
     SOURCES cli_exit_codes_test.cpp
     PROCESSES retarget
     TIMEOUT 180)
+  # `retarget request` for several vehicles from one process (issue 10): a generated fleet of
+  # 12, --all --wait completes all; a list with an unknown vehicle: that one rejected, exit 1.
+  retarget_add_integration_test(tools.request_fleet
+    SOURCES request_fleet_test.cpp
+    LINK nlohmann_json::nlohmann_json
+    PROCESSES retarget plant_sim planner executor
+    TIMEOUT 300)
 endif()

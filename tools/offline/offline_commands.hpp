@@ -1,4 +1,5 @@
-// `retarget plan` and `retarget sweep`: the planner library (planner/) alone, no DDS.
+// `retarget plan`, `retarget sweep` (the planner library, planner/, alone) and
+// `retarget fleet generate`: no DDS.
 //
 //   retarget plan --model A|B|C|D --psi-deg X [--distance R] [--initial-state x1,x2,x3,x4] [--json]
 //   retarget sweep [--model A,B,C,D] --psi-deg FROM:TO:STEP [--distance R] [--csv FILE]
@@ -11,11 +12,14 @@
 // sweep solves a range of target angles per model with a progress bar on stderr, prints the
 // table of t_f and switching times, writes it as CSV, and with --plot redraws the paper's
 // Figs. 3-10 as PNG (tools/plot/paper_figures.py run by Debian's /usr/bin/python3).
+//   retarget fleet generate --count N [--models A,B,C,D] [--seed S] [--vary F] [--id-prefix v]
+//                           [--output FILE]
+// writes a fleet file of N vehicles (ids v0001, ...), checked by the fleet loader first.
 #pragma once
 
 #include <CLI/CLI.hpp>
 
-/// Registers the `plan` and `sweep` subcommands on `app`. After parsing, `exit_code` holds
+/// Registers the `plan`, `sweep` and `fleet` subcommands on `app`. After parsing, `exit_code` holds
 /// the status of the subcommand that ran (exit_codes.hpp: 0 success; 1 a plan not optimal;
 /// 2 bad input; 3 output or plotting failed).
 void AddOfflineCommands(CLI::App& app, int& exit_code);

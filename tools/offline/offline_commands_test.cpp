@@ -3,12 +3,15 @@
 #include "offline_commands.hpp"
 #include "offline_common.hpp"
 
+#include "retarget/common/config.hpp"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <set>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -180,6 +183,111 @@ TEST(OfflineCommon, Parsers) {
   EXPECT_THROW(ParseModels("A,E"), std::invalid_argument);
   EXPECT_THROW(ParseState("1,2,3"), std::invalid_argument);
   EXPECT_THROW(ParseState("1,2,3,nan"), std::invalid_argument);
+}
+
+// `retarget fleet generate`: the file it writes loads with the fleet loader every process uses.
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+TEST(FleetGenerate, WritesAFleetTheLoaderAccepts) {
+  const std::string path = testing::TempDir() + "/retarget_fleet_test.yaml";
+  const CliRun r = RunCli({"fleet", "generate", "--count", "12", "--output", path});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const retarget::config::Fleet fleet = retarget::config::LoadFleet(path);
+  ASSERT_EQ(fleet.vehicles.size(), 12u);
+  EXPECT_EQ(fleet.vehicles.front().id, "v0001");
+  EXPECT_EQ(fleet.vehicles.back().id, "v0012");
+  std::set<std::string> ids;
+  for (std::size_t i = 0; i < fleet.vehicles.size(); ++i) {
+    const auto& v = fleet.vehicles[i];
+    ids.insert(v.id);
+    EXPECT_EQ(v.vehicle.model, static_cast<retarget::core::Model>(i % 4)) << v.id;  // A, B, C, D in turn
+    EXPECT_EQ(v.vehicle.mass.I4, 0.375) << v.id;  // no --vary: the paper's constants
+    EXPECT_EQ(v.vehicle.torque_limit_1, 1.0) << v.id;
+  }
+  EXPECT_EQ(ids.size(), 12u);
+  std::remove(path.c_str());
+}
+
+TEST(FleetGenerate, ModelsPrefixAndStdout) {
+  const CliRun r = RunCli({"fleet", "generate", "--count", "3", "--models", "d,C", "--id-prefix", "sat-"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const retarget::config::Fleet fleet = retarget::config::ParseFleet(r.out, "stdout");
+  ASSERT_EQ(fleet.vehicles.size(), 3u);
+  EXPECT_EQ(fleet.vehicles[0].id, "sat-0001");
+  EXPECT_EQ(fleet.vehicles[0].vehicle.model, retarget::core::Model::D);
+  EXPECT_EQ(fleet.vehicles[1].vehicle.model, retarget::core::Model::C);
+  EXPECT_EQ(fleet.vehicles[2].vehicle.model, retarget::core::Model::D);
+  // Wider fleets get wider ids, still in order.
+  const CliRun wide = RunCli({"fleet", "generate", "--count", "10001"});
+  ASSERT_EQ(wide.exit_code, 0) << wide.err;
+  EXPECT_NE(wide.out.find("id: v00001\n"), std::string::npos);
+  EXPECT_NE(wide.out.find("id: v10001\n"), std::string::npos);
+  EXPECT_NE(wide.err.find("exceed max_instances"), std::string::npos) << wide.err;
+}
+
+TEST(FleetGenerate, VariedMassPropertiesArePositiveDefiniteAndReproducible) {
+  const std::string dir = testing::TempDir();
+  const std::string a = dir + "/retarget_fleet_a.yaml", b = dir + "/retarget_fleet_b.yaml", c = dir + "/retarget_fleet_c.yaml";
+  ASSERT_EQ(RunCli({"fleet", "generate", "--count", "200", "--vary", "0.5", "--seed", "7", "--output", a}).exit_code, 0);
+  ASSERT_EQ(RunCli({"fleet", "generate", "--count", "200", "--vary", "0.5", "--seed", "7", "--output", b}).exit_code, 0);
+  ASSERT_EQ(RunCli({"fleet", "generate", "--count", "200", "--vary", "0.5", "--seed", "8", "--output", c}).exit_code, 0);
+  EXPECT_EQ(ReadAll(a), ReadAll(b));  // same seed, same fleet
+  EXPECT_NE(ReadAll(a), ReadAll(c));
+  const retarget::config::Fleet fleet = retarget::config::LoadFleet(a);
+  ASSERT_EQ(fleet.vehicles.size(), 200u);
+  std::set<double> i2s;
+  for (const auto& v : fleet.vehicles) {
+    const auto& m = v.vehicle.mass;
+    EXPECT_NO_THROW(v.vehicle.Validate()) << v.id;
+    EXPECT_GT(m.I2 * m.I3 - m.I4 * m.I4, 0.0) << v.id;  // det M > 0 at every elbow angle
+    EXPECT_GE(m.I1, 0.125 - 1e-12) << v.id;
+    EXPECT_LE(m.I1, 0.375 + 1e-12) << v.id;
+    EXPECT_GE(v.vehicle.torque_limit_1, 0.5 - 1e-12) << v.id;
+    EXPECT_LE(v.vehicle.torque_limit_2, 1.5 + 1e-12) << v.id;
+    i2s.insert(m.I2);
+  }
+  EXPECT_GT(i2s.size(), 150u);  // varied, not one value
+  for (const std::string& p : {a, b, c}) std::remove(p.c_str());
+}
+
+TEST(FleetGenerate, BadOptionsAreUsageErrorsNamingTheOption) {
+  CliRun r = RunCli({"fleet", "generate", "--count", "0"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--count must be between 1 and 100000, got 0"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  r = RunCli({"fleet", "generate", "--count", "-5"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--count must be between 1 and 100000, got -5"), std::string::npos) << r.err;
+  r = RunCli({"fleet", "generate", "--count", "12x"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--count: '12x' is not a whole number"), std::string::npos) << r.err;
+  r = RunCli({"fleet", "generate", "--count", "100001"});
+  EXPECT_EQ(r.exit_code, 2);
+  r = RunCli({"fleet", "generate"});  // --count is required
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--count is required"), std::string::npos) << r.err;
+  r = RunCli({"fleet", "generate", "--count", "4", "--models", "A,E"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--models: unknown model 'E'"), std::string::npos) << r.err;
+  r = RunCli({"fleet", "generate", "--count", "4", "--vary", "0.9"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--vary must be between 0 and 0.5, got 0.9"), std::string::npos) << r.err;
+  r = RunCli({"fleet", "generate", "--count", "4", "--id-prefix", "a b"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--id-prefix"), std::string::npos) << r.err;
+  r = RunCli({"fleet"});  // an action is required
+  EXPECT_EQ(r.exit_code, 2);
+}
+
+TEST(FleetGenerate, AFileThatCannotBeWrittenIsAnEnvironmentError) {
+  const CliRun r = RunCli({"fleet", "generate", "--count", "4", "--output", "/nonexistent-dir/fleet.yaml"});
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("cannot write /nonexistent-dir/fleet.yaml"), std::string::npos) << r.err;
 }
 
 }  // namespace

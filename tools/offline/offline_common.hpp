@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <iosfwd>
 #include <string>
 #include <vector>
@@ -39,5 +40,26 @@ nlohmann::json SummaryToJson(const planner::PlanSummary& summary);
 /// det M / T_max_i) and their rates, and H. Returns false if the file cannot be written.
 bool WriteTrajectoryCsv(const std::string& path, const planner::PlanningProblem& problem,
                         const planner::PlanSummary& summary);
+
+/// `retarget fleet generate` (fleet_command.cpp).
+inline constexpr int kMaxGeneratedFleet = 100000;
+inline constexpr double kMaxFleetVariation = 0.5;
+/// max_instances of every topic in the shipped config/dds_profiles.xml: a larger fleet gets a note.
+inline constexpr int kDdsMaxInstances = 1024;
+
+struct FleetSpec {
+  int count = 0;                       ///< 1..kMaxGeneratedFleet vehicles
+  std::vector<core::Model> models;     ///< vehicle i has models[i % size]
+  std::uint64_t seed = 1;              ///< of the variations
+  double vary = 0.0;                   ///< 0..kMaxFleetVariation: relative spread of inertias and torque limits
+  std::string prefix = "v";            ///< ids PREFIX0001, PREFIX0002, ... (at least 4 digits)
+};
+
+/// --count from text: a whole number in 1..kMaxGeneratedFleet; else 0 and `error` names --count.
+int ParseFleetCount(const std::string& text, std::string* error);
+
+/// The fleet file (the format of config/vehicles.yaml, config::LoadFleet): deterministic for a
+/// spec. Throws std::invalid_argument naming the bad option.
+std::string GenerateFleetYaml(const FleetSpec& spec);
 
 }  // namespace retarget::tools::offline

@@ -3,6 +3,7 @@ add_library(retarget_cli_online
   online_commands.cpp
   online_common.cpp
   request_command.cpp
+  request_fleet.cpp
   echo_command.cpp
   record_command.cpp
   up_command.cpp

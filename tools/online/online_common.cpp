@@ -24,13 +24,6 @@ std::string Fixed(double v, int digits) {
   return buffer;
 }
 
-nlohmann::json JsonNumber(double v) {
-  // JSON has no infinity or NaN: write them as strings.
-  if (std::isfinite(v)) return v;
-  if (std::isnan(v)) return "nan";
-  return v > 0 ? "inf" : "-inf";
-}
-
 }  // namespace
 
 void BusOptions::AddTo(CLI::App* command) {
@@ -94,6 +87,12 @@ std::unique_ptr<dds::Participant> BusOptions::Connect(const std::string& name) c
     options.security_identity = identity;
   }
   return std::make_unique<dds::Participant>(options);
+}
+
+nlohmann::json JsonNumber(double v) {
+  if (std::isfinite(v)) return v;
+  if (std::isnan(v)) return "nan";
+  return v > 0 ? "inf" : "-inf";
 }
 
 const char* StateName(msg::RetargetState state) { return dds::ToString(state).data(); }

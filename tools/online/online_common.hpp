@@ -6,6 +6,7 @@
 #include "retarget/dds/topics.hpp"
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <memory>
 #include <string>
@@ -46,6 +47,10 @@ const char* StateName(msg::RetargetState state);
 std::string Describe(const msg::Telemetry& t);
 std::string Describe(const msg::RetargetStatus& s);
 std::string Describe(const msg::TorqueSchedule& s);
+
+/// A number for JSON: JSON has no infinity or NaN, so those are written as the strings
+/// "inf", "-inf" and "nan".
+nlohmann::json JsonNumber(double v);
 
 /// JSON lines for `echo --json`.
 std::string ToJson(const msg::Telemetry& t);

@@ -1,7 +1,9 @@
-// retarget request: send one retarget request and (with --wait) follow it to the end.
+// retarget request: send one retarget request and (with --wait) follow it to the end; with a
+// list of vehicles or --all, one request per vehicle from one process (request_fleet.cpp).
 #include "exit_codes.hpp"
 #include "online_common.hpp"
 #include "online_commands.hpp"
+#include "request_command.hpp"
 
 #include "retarget/dds/reader.hpp"
 #include "retarget/dds/writer.hpp"
@@ -17,37 +19,56 @@
 #include <thread>
 
 namespace retarget::tools {
-namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-struct RequestArgs {
-  BusOptions bus;
-  std::string vehicle;
-  double psi_deg = std::numeric_limits<double>::quiet_NaN();
-  double distance = 100.0;
-  bool from_current = false;
-  std::uint64_t request_id = 0;
-  bool wait = false;
-  bool json = false;
-  double timeout_s = 60.0;
-  double discovery_timeout_s = 5.0;
-};
-
-nlohmann::json Number(double v) {
-  if (std::isfinite(v)) return v;
-  return std::isnan(v) ? nlohmann::json("nan") : nlohmann::json(v > 0 ? "inf" : "-inf");
-}
-
-int RunRequest(const RequestArgs& args) {
+std::unique_ptr<dds::Participant> JoinForRequest(const RequestArgs& args) {
   dds::InstallShutdownHandlers();
-  std::unique_ptr<dds::Participant> participant;
   try {
-    participant = args.bus.Connect("retarget-request");
+    return args.bus.Connect("retarget-request");
   } catch (const std::exception& e) {
     std::cerr << "retarget request: cannot join DDS domain " << args.bus.domain_id << ": " << e.what() << "\n";
-    return kExitEnvironment;
+    return nullptr;
   }
+}
+
+bool WaitForPlanner(const RequestArgs& args, const dds::Writer<msg::RetargetRequest>& writer,
+                    const dds::Reader<msg::RetargetStatus>& statuses, const dds::Reader<msg::TorqueSchedule>& schedules) {
+  if (!writer.WaitForReaders(1, std::chrono::duration<double>(args.discovery_timeout_s))) {
+    std::cerr << "retarget request: no planner found on DDS domain " << args.bus.domain_id << " within "
+              << args.discovery_timeout_s << " s; start the system with `retarget up --domain-id "
+              << args.bus.domain_id << "` (or pass the domain it runs on)\n";
+    return false;
+  }
+  // Matched to the planner's writers before the request goes out (the durable history
+  // covers any writer matched later).
+  statuses.WaitForWriters(1, std::chrono::duration<double>(args.discovery_timeout_s));
+  schedules.WaitForWriters(1, std::chrono::duration<double>(args.discovery_timeout_s));
+  return true;
+}
+
+std::uint64_t RequestIdFor(const RequestArgs& args) {
+  return args.request_id != 0 ? args.request_id
+                              : static_cast<std::uint64_t>(dds::WallClockSeconds() * 1e6);  // unique per vehicle in practice
+}
+
+msg::RetargetRequest MakeRequest(const RequestArgs& args, const std::string& vehicle, std::uint64_t request_id) {
+  msg::RetargetRequest request;
+  request.vehicle_id(vehicle);
+  request.request_id(request_id);
+  request.stamp_s(dds::WallClockSeconds());
+  request.target_angle_rad(args.psi_deg * kPi / 180.0);
+  request.target_distance(args.distance);
+  request.initial_state(args.from_current ? msg::InitialState::FROM_CURRENT : msg::InitialState::FROM_REST);
+  request.replaces_request_id(0);
+  return request;
+}
+
+namespace {
+
+int RunRequest(const RequestArgs& args) {
+  std::unique_ptr<dds::Participant> participant = JoinForRequest(args);
+  if (!participant) return kExitEnvironment;
   dds::Writer<msg::RetargetRequest> writer(*participant);
   // Durable: a status published before this reader matched its writer (the executor's,
   // typically, which is discovered after the planner's) is still delivered, so no final
@@ -61,30 +82,10 @@ int RunRequest(const RequestArgs& args) {
   schedule_options.vehicle_ids = {args.vehicle};
   schedule_options.receive_durable_history = true;  // the plan of this request, whenever it was published
   dds::Reader<msg::TorqueSchedule> schedules(*participant, schedule_options);
+  if (!WaitForPlanner(args, writer, statuses, schedules)) return kExitEnvironment;
 
-  if (!writer.WaitForReaders(1, std::chrono::duration<double>(args.discovery_timeout_s))) {
-    std::cerr << "retarget request: no planner found on DDS domain " << args.bus.domain_id << " within "
-              << args.discovery_timeout_s << " s; start the system with `retarget up --domain-id "
-              << args.bus.domain_id << "` (or pass the domain it runs on)\n";
-    return kExitEnvironment;
-  }
-  // Matched to the planner's writers before the request goes out (the durable history
-  // covers any writer matched later).
-  statuses.WaitForWriters(1, std::chrono::duration<double>(args.discovery_timeout_s));
-  schedules.WaitForWriters(1, std::chrono::duration<double>(args.discovery_timeout_s));
-
-  const std::uint64_t request_id =
-      args.request_id != 0 ? args.request_id
-                           : static_cast<std::uint64_t>(dds::WallClockSeconds() * 1e6);  // unique per vehicle in practice
-  msg::RetargetRequest request;
-  request.vehicle_id(args.vehicle);
-  request.request_id(request_id);
-  request.stamp_s(dds::WallClockSeconds());
-  request.target_angle_rad(args.psi_deg * kPi / 180.0);
-  request.target_distance(args.distance);
-  request.initial_state(args.from_current ? msg::InitialState::FROM_CURRENT : msg::InitialState::FROM_REST);
-  request.replaces_request_id(0);
-  if (!writer.Write(request)) {
+  const std::uint64_t request_id = RequestIdFor(args);
+  if (!writer.Write(MakeRequest(args, args.vehicle, request_id))) {
     std::cerr << "retarget request: DDS refused to publish the request\n";
     return kExitEnvironment;
   }
@@ -138,7 +139,7 @@ int RunRequest(const RequestArgs& args) {
     j["reason"] = reason;
     j["tf_planned"] = tf_planned;
     j["time_executed"] = executed;
-    j["pointing_error_rad"] = Number(error);
+    j["pointing_error_rad"] = JsonNumber(error);
     j["replan_count"] = last ? last->replan_count() : 0;
     if (schedule) {
       j["u1_switch_times"] = schedule->u1_switch_times();
@@ -176,9 +177,24 @@ int RunRequest(const RequestArgs& args) {
 
 void AddRequestCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<RequestArgs>();
-  CLI::App* cmd = app.add_subcommand("request", "send a retarget request to the planner");
+  CLI::App* cmd = app.add_subcommand("request", "send a retarget request to the planner (one vehicle, several, or a fleet)");
   args->bus.AddTo(cmd);
-  cmd->add_option("--vehicle", args->vehicle, "vehicle id, e.g. sc-c")->required()->check(VehicleIdValidator());
+  CLI::Option* vehicle =
+      cmd->add_option("--vehicle", args->vehicles,
+                      "vehicle id, e.g. sc-c; or a comma-separated list (v0001,v0002,...): one request each, "
+                      "one line per vehicle and a summary")
+          ->delimiter(',')
+          ->check(VehicleIdValidator());
+  CLI::Option* all = cmd->add_flag("--all", args->all,
+                                   "one request to every vehicle of the fleet file (--fleet, default: the config "
+                                   "folder's, key fleet_file of planner.yaml)");
+  all->excludes(vehicle);
+  cmd->add_option("--fleet", args->fleet_file, "with --all: the fleet file (the format of vehicles.yaml)")
+      ->check(CLI::ExistingFile)
+      ->needs(all);
+  cmd->add_option("--rate", args->rate_per_s, "several vehicles: requests per second (0: all at once)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--psi-deg", args->psi_deg,
                   "target angle Psi, degrees (|Psi| <= 5.7e7; the shorter turn is taken)")
       ->required()
@@ -188,13 +204,24 @@ void AddRequestCommand(CLI::App& app, int& exit_code) {
                 "plan from the vehicle's current (possibly moving) state instead of from rest");
   cmd->add_option("--request-id", args->request_id, "request id (default: from the clock; unique per vehicle)");
   cmd->add_flag("--wait", args->wait, "follow the request to completion and print a report; exit 0 only on completed");
-  cmd->add_flag("--json", args->json, "print one JSON object on stdout");
-  cmd->add_option("--timeout", args->timeout_s, "seconds to wait for the outcome")->check(CLI::PositiveNumber);
+  cmd->add_flag("--json", args->json,
+                "print one JSON object on stdout (several vehicles: one per vehicle, then a summary)");
+  cmd->add_option("--timeout", args->timeout_s,
+                  "seconds to wait for the outcome (several vehicles: counted from the last send)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--discovery-timeout", args->discovery_timeout_s,
                   "seconds to wait for a planner on the domain (exit 3 if none)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->callback([args, &exit_code] { exit_code = RunRequest(*args); });
+  cmd->callback([args, &exit_code] {
+    if (!args->all && args->vehicles.empty()) throw CLI::RequiredError("--vehicle or --all");
+    if (!args->all && args->vehicles.size() == 1) {  // one vehicle: the report of old
+      args->vehicle = args->vehicles.front();
+      exit_code = RunRequest(*args);
+      return;
+    }
+    exit_code = RunFleetRequest(*args);
+  });
 }
 
 }  // namespace retarget::tools
