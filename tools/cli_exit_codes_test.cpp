@@ -49,7 +49,7 @@ std::string Domain() {
 
 bool Has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
-const std::vector<std::string> kSubcommands = {"plan", "sweep", "up", "request", "echo", "record", "plot", "security"};
+const std::vector<std::string> kSubcommands = {"plan", "sweep", "fleet", "up", "request", "echo", "record", "plot", "security"};
 
 TEST(CliExitCodes, HelpOfEverySubcommandShowsTheTableAndExitsZero) {
   for (const std::string& sub : kSubcommands) {

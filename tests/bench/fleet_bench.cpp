@@ -36,6 +36,7 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -107,6 +108,28 @@ Run RunRetarget(std::vector<std::string> args, std::chrono::seconds timeout) {
   const auto status = p.WaitForExit(timeout);
   const retarget::test::ExitStatus s = status ? *status : p.Stop();
   return {s.exited ? s.exit_code : -1, p.ReadStdout(), p.ReadStderr(), p.Describe()};
+}
+
+/// The first line of /proc/loadavg (the other users of this machine are part of the figures).
+std::string LoadAverage() {
+  std::ifstream in("/proc/loadavg");
+  std::string line;
+  std::getline(in, line);
+  return line;
+}
+
+/// The simulation time of one telemetry sample of `vehicle` (`retarget echo telemetry
+/// --count 1 --json`) and the moment it was printed; NaN if none came.
+std::pair<double, Clock::time_point> SimTimeOf(int domain, const std::string& config, const std::string& vehicle) {
+  const Run echo = RunRetarget({"echo", "telemetry", "--domain-id", std::to_string(domain), "--config", config,
+                                "--vehicle", vehicle, "--count", "1", "--json", "--duration", "60"},
+                               std::chrono::seconds(70));
+  const auto now = Clock::now();
+  try {
+    return {nlohmann::json::parse(echo.out.substr(0, echo.out.find('\n')))["sim_time"].get<double>(), now};
+  } catch (const std::exception&) {
+    return {std::nan(""), now};
+  }
 }
 
 /// Nearest-rank percentile of sorted values; NaN when empty.
@@ -191,6 +214,7 @@ SizeFigures RunSize(int size, const Options& options) {
                                                                   {"planner", RETARGET_PROCESS_PLANNER},
                                                                   {"executor", RETARGET_PROCESS_EXECUTOR}};
   const auto started = Clock::now();
+  Clock::time_point plant_ready = started;  // its "ready" is printed at simulation time 0
   for (const auto& [name, binary] : binaries) {
     std::vector<std::string> argv{binary, "--domain-id", std::to_string(domain), "--config", config, "--duration", duration};
     if (name != "plant_sim") argv.insert(argv.end(), {"--state-dir", dir + "/state-" + name});
@@ -198,14 +222,14 @@ SizeFigures RunSize(int size, const Options& options) {
     if (!processes.back()->WaitForStdout(name + ": ready", std::chrono::seconds(120))) {
       throw std::runtime_error(name + " did not become ready:\n" + processes.back()->Describe());
     }
+    if (name == "plant_sim") plant_ready = Clock::now();
   }
   char last_id[16];
   std::snprintf(last_id, sizeof last_id, "v%04d", size);
-  const Run echo = RunRetarget({"echo", "telemetry", "--domain-id", std::to_string(domain), "--config", config,
-                                "--vehicle", last_id, "--count", "1", "--duration", "60"},
-                               std::chrono::seconds(70));
-  if (echo.exit_code != 0) throw std::runtime_error(std::string("no telemetry of ") + last_id + ":\n" + echo.description);
-  std::printf("  start -> ready and telemetry of %s   %.2f s\n", last_id, Seconds(Clock::now() - started));
+  const auto first_sample = SimTimeOf(domain, config, last_id);
+  if (!std::isfinite(first_sample.first)) throw std::runtime_error(std::string("no telemetry of ") + last_id);
+  std::printf("  start -> ready and telemetry of %s   %.2f s (load average %s)\n", last_id,
+              Seconds(Clock::now() - started), LoadAverage().c_str());
 
   // Idle: the fleet at rest.
   std::vector<double> cpu0, cpu1, cpu2;
@@ -214,6 +238,10 @@ SizeFigures RunSize(int size, const Options& options) {
   std::this_thread::sleep_for(std::chrono::duration<double>(options.idle_s));
   const double idle_wall = Seconds(Clock::now() - idle_start);
   for (auto& p : processes) cpu1.push_back(CpuSeconds(p->pid()).value_or(std::nan("")));
+  // Whether the plant keeps real time with the fleet at rest (the shipped factor is 1).
+  const auto idle_sample = SimTimeOf(domain, config, last_id);
+  std::printf("  plant at rest               %.2f s simulated in %.2f s of wall time (telemetry of %s)\n",
+              idle_sample.first - first_sample.first, Seconds(idle_sample.second - first_sample.second), last_id);
 
   // The burst: one CLI for the whole fleet.
   std::vector<std::string> request{RETARGET_PROCESS_RETARGET, "request", "--domain-id", std::to_string(domain), "--config",
@@ -282,7 +310,7 @@ SizeFigures RunSize(int size, const Options& options) {
     }
   }
 
-  std::printf("  requests                    %d vehicles, one `retarget request --all --wait --json`%s (exit %s)\n", size,
+  std::printf("  requests                    %d vehicles, one `retarget request --all --wait --json`%s (CLI: %s)\n", size,
               options.rate > 0 ? (" --rate " + std::to_string(options.rate)).c_str() : "",
               cli_status->ToString().c_str());
   if (summary.is_object()) std::printf("  sending took                %.3f s\n", summary.value("send_duration_s", std::nan("")));
@@ -317,7 +345,9 @@ SizeFigures RunSize(int size, const Options& options) {
     std::printf("  the CLI failed:\n%s\n", cli.Describe().c_str());
   }
 
+  std::printf("  load average after the burst %s\n", LoadAverage().c_str());
   // Stop by pid; how each ended, and what they logged as warnings.
+  const auto stop_at = Clock::now();
   for (std::size_t i = processes.size(); i-- > 0;) {
     const bool was_running = processes[i]->IsRunning();
     const retarget::test::ExitStatus s = processes[i]->Stop(std::chrono::seconds(20));
@@ -334,7 +364,15 @@ SizeFigures RunSize(int size, const Options& options) {
     const std::string out = processes[i]->ReadStdout();
     const auto stopped = out.rfind("stopped at");
     if (stopped != std::string::npos) {
-      std::printf("    %s\n", out.substr(stopped, out.find('\n', stopped) - stopped).c_str());
+      const std::string summary_line = out.substr(stopped, out.find('\n', stopped) - stopped);
+      std::printf("    %s\n", summary_line.c_str());
+      if (binaries[i].first == "plant_sim") {
+        // "stopped at simulation time X: ..." against the wall time since it was started.
+        const double sim_end = std::atof(summary_line.c_str() + std::strlen("stopped at simulation time "));
+        const double wall = Seconds(stop_at - plant_ready);
+        std::printf("    plant_sim simulated %.2f s in %.2f s of wall time from start to stop (real-time factor 1: %.2f s behind)\n",
+                    sim_end, wall, wall - sim_end);
+      }
     }
   }
   std::fflush(stdout);
