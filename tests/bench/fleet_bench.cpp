@@ -360,7 +360,17 @@ SizeFigures RunSize(int size, const Options& options) {
     while (std::getline(in, line)) ++warnings;
     std::printf("  %-10s %s; %d stderr lines%s\n", binaries[i].first.c_str(), figures.processes[i].end.c_str(), warnings,
                 warnings ? ", last:" : "");
-    if (warnings) std::printf("%s\n", retarget::test::LastLines(err, 4).c_str());
+    if (warnings) std::printf("%s", retarget::test::LastLines(err, 4).c_str());
+    // The plant's refusals by kind ("command 7 refused (start_in_past): ...").
+    std::map<std::string, int> refusals;
+    std::istringstream err_lines(err);
+    while (std::getline(err_lines, line)) {
+      const auto at = line.find(" refused (");
+      if (at == std::string::npos) continue;
+      const auto open = at + std::strlen(" refused (");
+      ++refusals[line.substr(open, line.find(')', open) - open)];
+    }
+    for (const auto& [kind, count] : refusals) std::printf("    %d commands refused (%s)\n", count, kind.c_str());
     const std::string out = processes[i]->ReadStdout();
     const auto stopped = out.rfind("stopped at");
     if (stopped != std::string::npos) {
