@@ -32,7 +32,7 @@ completion:
 telemetry_timeout_s: 0.125
 # Abort when the telemetry is silent this long while the plant is still on the bus (a slow
 # host or a lossy link; the plant runs its time-tagged segments meanwhile).
-telemetry_lost_timeout_s: 2.0
+telemetry_lost_timeout_s: 0.5
 # A schedule for a vehicle whose telemetry has not been seen yet waits this long (wall s).
 first_telemetry_timeout_s: 5.0
 # Abort when a re-plan is not answered within this time.

@@ -77,14 +77,8 @@ class RequestFleet : public testing::Test {
     config_dir_ = retarget::test::MakeTempDir("retarget-fleet-config");
     const std::string state_dir = retarget::test::MakeTempDir("retarget-fleet-state");
     for (const char* file : {"plant_sim.yaml", "planner.yaml", "executor.yaml", "dds_profiles.xml"}) {
-      std::string text = retarget::test::ReadFile(std::string(RETARGET_TEST_CONFIG_DIR) + "/" + file);
-      if (std::string(file) == "executor.yaml") {
-        const std::string shipped = "\ntelemetry_timeout_s: 0.125\n";
-        const auto at = text.find(shipped);
-        ASSERT_NE(at, std::string::npos) << "executor.yaml has no '" << shipped << "'";
-        text.replace(at, shipped.size(), "\ntelemetry_timeout_s: 0.6\n");
-      }
-      std::ofstream(config_dir_ + "/" + file) << text;
+      // The shipped settings (the fleet file is generated below).
+      std::ofstream(config_dir_ + "/" + file) << retarget::test::ReadFile(std::string(RETARGET_TEST_CONFIG_DIR) + "/" + file);
     }
     const CliResult fleet =
         Retarget({"fleet", "generate", "--count", "12", "--output", config_dir_ + "/vehicles.yaml"}, std::chrono::seconds(30));

@@ -100,7 +100,7 @@ const SettingsScheme& ExecutorScheme() {
           .Number("telemetry_timeout_s", 0.125, Above(0), AtMost(3600), "s",
                   "Abort when an executing vehicle's telemetry is silent this long and no plant is on the bus "
                   "(its DDS lease expired): 2.5 periods of the plant's 20 Hz telemetry at real-time factor 1.")
-          .Number("telemetry_lost_timeout_s", 2.0, Above(0), AtMost(3600), "s",
+          .Number("telemetry_lost_timeout_s", 0.5, Above(0), AtMost(3600), "s",
                   "Abort when the telemetry is silent this long while the plant is still on the bus (a slow host "
                   "or a lossy link; the plant runs its time-tagged segments meanwhile). >= telemetry_timeout_s.")
           .Number("first_telemetry_timeout_s", 5.0, Above(0), AtMost(3600), "s",

@@ -415,7 +415,9 @@ TEST(Executor, ALateReplanCommandLeavesTheVehicleOnItsPlanAndIsReplannedNotAbort
   for (const core::TorqueSegment& g : restore.segments) {
     const double mid = 0.5 * (g.start_time + g.end_time);
     for (const core::TorqueSegment& f : first.segments) {
-      if (f.start_time <= mid && mid < f.end_time) EXPECT_EQ(g.u1, f.u1) << "at sim time " << mid;
+      if (f.start_time <= mid && mid < f.end_time) {
+        EXPECT_EQ(g.u1, f.u1) << "at sim time " << mid;
+      }
     }
   }
   ASSERT_EQ(late.statuses.size(), 1u);

@@ -8,9 +8,11 @@ namespace {
 // a user sees (kill -> abort status, median over many kills) is a figure of
 // retarget_bench_e2e_latency --kills N, not asserted here: on a shared two-core machine running
 // the other tests, one scheduling stall of the executor or the status path adds tens of ms. The
-// bounds below are behavioural: the abort cannot come before the watchdog's limit minus one
-// telemetry period (the last sample arrived at most one period before the kill), and a watchdog
-// that fires at all on its own limit ends it well within a second.
+// bounds below are behavioural: a SIGKILLed plant stays on the bus until its 4 s DDS lease
+// expires, so the limit that applies is telemetry_lost_timeout_s (a silence of a plant still on
+// the bus), not telemetry_timeout_s; the abort cannot come before it minus one telemetry period
+// (the last sample arrived at most one period before the kill), and a watchdog that fires at
+// all on its own limit ends it well within a second of it.
 TEST(EndToEnd, SimulatorKilledMidManoeuvreAbortsOnTheTelemetryWatchdog) {
   System system(RETARGET_TEST_NAME);
   const std::uint64_t id = system.Send("sc-c", 120.0);
@@ -23,11 +25,12 @@ TEST(EndToEnd, SimulatorKilledMidManoeuvreAbortsOnTheTelemetryWatchdog) {
   ASSERT_NE(plant_config.find("rate_hz: 20"), std::string::npos) << "test assumes 20 Hz telemetry at real time";
   const double period_s = 1.0 / 20.0;
   const std::string executor_config = test::ReadFile(system.config_dir() + "/executor.yaml");
-  const std::string key = "\ntelemetry_timeout_s: ";
+  const std::string key = "\ntelemetry_lost_timeout_s: ";
   const auto at = executor_config.find(key);
   ASSERT_NE(at, std::string::npos);
   const double limit_s = std::stod(executor_config.substr(at + key.size()));
   ASSERT_GT(limit_s, period_s);
+  ASSERT_LT(limit_s, 3.5) << "the plant's lease (4 s) would expire first";
   const auto killed_at = std::chrono::steady_clock::now();
   system.plant().Kill();
   const auto final_status = system.WaitFinal("sc-c", id, std::chrono::seconds(5));
@@ -40,7 +43,9 @@ TEST(EndToEnd, SimulatorKilledMidManoeuvreAbortsOnTheTelemetryWatchdog) {
   std::printf("abort seen %.1f ms after the kill (%.2f telemetry periods, watchdog limit %.0f ms)\n", latency * 1e3,
               latency / period_s, limit_s * 1e3);
   EXPECT_GE(latency, limit_s - period_s);
-  EXPECT_LE(latency, 1.0);
+  EXPECT_LE(latency, limit_s + 1.0);
+  EXPECT_NE(final_status->reason().to_string().find("while the plant is on the bus"), std::string::npos)
+      << Show(final_status);
   EXPECT_TRUE(system.executor().IsRunning());
   EXPECT_TRUE(system.planner().IsRunning());
 }

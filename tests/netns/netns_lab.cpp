@@ -185,7 +185,7 @@ std::string MakeLabConfig(const std::string& source, const std::string& home) {
   // The shipped settings, unchanged. (Until issue 10 this raised telemetry_timeout_s to 0.6 s:
   // the one 0.125 s silence limit aborted manoeuvres on two samples lost in a row under 10 %
   // loss. The executor now applies it only when no plant is on the bus, and waits out a silence
-  // of a plant that is up to telemetry_lost_timeout_s, 2 s.)
+  // of a plant that is on the bus up to telemetry_lost_timeout_s, 0.5 s.)
   const std::string config = home + "/config";
   std::filesystem::copy(source, config, std::filesystem::copy_options::recursive);
   return config;

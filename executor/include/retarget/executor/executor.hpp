@@ -175,8 +175,10 @@ struct ExecutorOptions {
   double telemetry_timeout_s = 0.125;
   /// Wall seconds without telemetry before aborting while the plant is still on the bus (a
   /// slow plant host or a lossy link: the plant runs the time-tagged segments it has, so the
-  /// wait costs only observation). A killed plant is seen within its DDS lease (4 s).
-  double telemetry_lost_timeout_s = 2.0;
+  /// wait costs only observation). A SIGKILLed plant stays on the bus until its DDS lease (4 s)
+  /// expires, so this is also how soon its death is reported: a slow plant and a dead one look
+  /// the same until then. 0.5 s: 2x the longest silence of a CPU-starved plant seen here (0.24 s).
+  double telemetry_lost_timeout_s = 0.5;
   /// Wall seconds to wait for a re-plan before aborting.
   double replan_timeout_s = 5.0;
   /// Wall seconds a schedule may wait for the vehicle's first telemetry (a plant that has
