@@ -42,3 +42,17 @@ retention:
 # initial states). Declared once for every process: planner.yaml, executor.yaml and
 # plant_sim.yaml must name the same file.
 fleet_file: vehicles.yaml
+
+# Several planners on one domain (docs/PROTOCOL.md, "Several planners"): each vehicle is served
+# by one live planner (rendezvous hash of planner_id and vehicle id); when a planner stops,
+# the others take its vehicles over. This planner's name, unique on the domain; "" =
+# <host name>-<pid>. A fixed id gives a restarted planner its vehicles back.
+planner_id: ""
+failover:
+  # Presence published this often (topic retarget/planner_presence).
+  presence_period_s: 0.25
+  # A planner not heard from within this is taken as gone.
+  lease_s: 2.0
+  # A gaining planner serves a vehicle this long after the membership change (and, while the
+  # previous owner lives, once it has finished what it acknowledged).
+  takeover_delay_s: 2.0

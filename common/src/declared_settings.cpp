@@ -61,7 +61,21 @@ const SettingsScheme& PlannerScheme() {
                   "Folder of the planner's durable state (request journal); empty: a per-user default.")
           .Integer("retention.max_records", 64, 1, 1000000, "records per vehicle",
                    "Requests remembered per vehicle (for duplicates and restarts); the oldest answered ones are "
-                   "dropped beyond this.")),
+                   "dropped beyond this.")
+          .String("planner_id", "", true,
+                  "This planner's name among the planners of the domain (1..64 printable characters, no spaces; "
+                  "unique: a second planner with the same id stops). Each vehicle is served by one live planner, "
+                  "chosen by rendezvous hash of (planner_id, vehicle id) (docs/PROTOCOL.md, \"Several "
+                  "planners\"). Empty: <host name>-<pid>. A fixed id gives a restarted planner its vehicles back.")
+          .Number("failover.presence_period_s", 0.25, Above(0), AtMost(60), "s",
+                  "The planner publishes its presence (topic retarget/planner_presence) this often.")
+          .Number("failover.lease_s", 2.0, Above(0), AtMost(3600), "s",
+                  "A planner not heard from within this is taken as gone and its vehicles are taken over. More "
+                  "than a few presence periods (a lost sample or a slow host must not look like a death).")
+          .Number("failover.takeover_delay_s", 2.0, AtLeast(0), AtMost(3600), "s",
+                  "A planner that gains a vehicle serves it this long after the membership change, so the "
+                  "previous owner's last statuses have arrived (and, when the previous owner is alive, once "
+                  "it has finished what it acknowledged). Failover takes lease_s + takeover_delay_s + one solve.")),
       "planner");
   return scheme;
 }

@@ -28,6 +28,9 @@
                         schedules too and must not be able to forge one for the executor
     retarget/request    SIGN                             one reader (the planner): the writer's
                         key is shared with it only, plain authentication suffices
+    retarget/planner_presence  SIGN                      planners only (publish and subscribe), the
+                        live planners of the domain (docs/PROTOCOL.md, "Several planners"); a
+                        planner trusts the others as it trusts itself
     retarget/telemetry  ENCRYPT_WITH_ORIGIN_AUTHENTICATION  confidential (vehicle state), and a
                         reader (operator) must not forge telemetry for the executor
     retarget/status     ENCRYPT_WITH_ORIGIN_AUTHENTICATION  confidential, and a forged "received"
@@ -69,6 +72,15 @@
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
           <metadata_protection_kind>SIGN_WITH_ORIGIN_AUTHENTICATION</metadata_protection_kind>
+          <data_protection_kind>NONE</data_protection_kind>
+        </topic_rule>
+        <topic_rule>
+          <topic_expression>retarget/planner_presence</topic_expression>
+          <enable_discovery_protection>true</enable_discovery_protection>
+          <enable_liveliness_protection>true</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>SIGN</metadata_protection_kind>
           <data_protection_kind>NONE</data_protection_kind>
         </topic_rule>
         <topic_rule>

@@ -8,6 +8,11 @@ if(BUILD_TESTING)
   target_link_libraries(retarget_planner_service_test PRIVATE retarget_planner_service GTest::gtest_main)
   add_test(NAME planner.service COMMAND retarget_planner_service_test)
   set_tests_properties(planner.service PROPERTIES LABELS unit TIMEOUT 120)
+  # Several planners on one simulated bus: ownership, takeover, restart (docs/PROTOCOL.md).
+  add_executable(retarget_planner_failover_test tests/planner_failover_test.cpp)
+  target_link_libraries(retarget_planner_failover_test PRIVATE retarget_planner_service GTest::gtest_main)
+  add_test(NAME planner.failover COMMAND retarget_planner_failover_test)
+  set_tests_properties(planner.failover PROPERTIES LABELS unit TIMEOUT 120)
 endif()
 
 add_library(retarget_planner_node src/planner_node.cpp src/planner_settings.cpp)

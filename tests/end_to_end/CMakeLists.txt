@@ -15,3 +15,11 @@ retarget_add_integration_test(e2e.lifecycle
   LINK retarget_dds
   PROCESSES plant_sim planner executor retarget
   TIMEOUT 400)
+
+# Two planners, one SIGKILLed with requests pending: the survivor takes its vehicles over
+# (issue 10, docs/PROTOCOL.md "Several planners").
+retarget_add_integration_test(e2e.failover
+  SOURCES failover_test.cpp
+  LINK retarget_dds retarget_planner_service
+  PROCESSES plant_sim planner executor
+  TIMEOUT 300)

@@ -30,6 +30,7 @@
           <topics>
             <topic>retarget/schedule</topic>
             <topic>retarget/status</topic>
+            <topic>retarget/planner_presence</topic>
           </topics>
         </publish>
         <subscribe>
@@ -38,6 +39,7 @@
             <topic>retarget/telemetry</topic>
             <topic>retarget/command</topic>
             <topic>retarget/status</topic>
+            <topic>retarget/planner_presence</topic>
           </topics>
         </subscribe>
       </allow_rule>

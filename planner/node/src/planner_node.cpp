@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 
 namespace retarget::planner_node {
 namespace {
@@ -52,6 +53,15 @@ msg::RetargetState ToMessage(lifecycle::State state) {
   return msg::RetargetState::ABORTED;
 }
 
+// The lifecycle state of a status (nothing for the plant's command reports): ToMessage inverted.
+std::optional<lifecycle::State> LifecycleStateOf(msg::RetargetState state) {
+  using S = lifecycle::State;
+  for (const S s : {S::kReceived, S::kRejected, S::kPlanned, S::kPlanFailed, S::kExecuting, S::kCompleted, S::kAborted}) {
+    if (ToMessage(s) == state) return s;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 // LoadNodeOptions: planner_settings.cpp.
@@ -87,16 +97,46 @@ PlannerNode::PlannerNode(dds::Participant& participant, config::Fleet fleet, Nod
       statuses_(participant, [this] {
         // Durable: the executor's reports outlive a planner restart (its writer keeps them).
         dds::ReaderOptions<msg::RetargetStatus> o;
+        // Before serving every vehicle's floor; after, the floors of vehicles another planner serves.
         o.on_sample = [this](const msg::RetargetStatus& s) {
-          if (!serving_) service_.ObserveAdmissionFloor(s.vehicle_id().to_string(), s.admission_seq());
+          service_.ObserveAdmissionFloor(s.vehicle_id().to_string(), s.admission_seq());
           if (s.source() == msg::StatusSource::SOURCE_EXECUTOR) {
             service_.ObserveExecutorStatus(s.vehicle_id().to_string(), s.request_id());
+          } else if (s.source() == msg::StatusSource::SOURCE_PLANNER) {
+            const auto state = LifecycleStateOf(s.state());
+            if (!state) return;
+            PlannerService::BusStatus b;
+            b.vehicle_id = s.vehicle_id().to_string();
+            b.request_id = s.request_id();
+            b.admission_seq = s.admission_seq();
+            b.state = *state;
+            b.reason = s.reason().to_string();
+            b.superseded_by = s.superseded_by();
+            b.planned_time = s.planned_time();
+            service_.ObservePlannerStatus(b);
           }
         };
         return o;
       }()),
+      nonce_(std::random_device{}() * 0x100000000ull + std::random_device{}() + 1),
+      presence_in_(participant, [this] {
+        dds::ReaderOptions<msg::RetargetStatus> o;
+        o.topic_name = kPresenceTopic;
+        o.on_sample = [this](const msg::RetargetStatus& s) {
+          const double now = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+          if (!service_.ObservePresence(s.vehicle_id().to_string(), s.request_id(), now)) duplicate_id_ = true;
+        };
+        return o;
+      }()),
+      presence_out_(participant, [] {
+        dds::WriterOptions o;
+        o.topic_name = kPresenceTopic;
+        return o;
+      }()),
       schedules_(participant),
       status_(participant) {
+  service_.SetNonce(nonce_);
+  PublishPresence();  // at once: a planner serving this one's vehicles stops admitting them now
   if (const char* delay = std::getenv("RETARGET_FAULT_SOLVE_DELAY_S"); delay && *delay) {
     // "S" or "MIN:MAX" (uniform), seconds.
     char* end = nullptr;
@@ -162,6 +202,17 @@ void PlannerNode::Publish(const std::vector<Publication>& publications) {
   }
 }
 
+void PlannerNode::PublishPresence() {
+  msg::RetargetStatus s;
+  s.vehicle_id(options_.service.planner_id);
+  s.request_id(nonce_);
+  s.stamp_s(dds::WallClockSeconds());
+  s.source(msg::StatusSource::SOURCE_PLANNER);
+  s.state(msg::RetargetState::RECEIVED);
+  s.reason("planner presence");
+  presence_out_.Write(s);
+}
+
 void PlannerNode::WakeWorkers() {
   std::lock_guard<std::mutex> lock(wake_mutex_);
   wake_.notify_all();
@@ -198,19 +249,39 @@ void PlannerNode::Worker() {
 void PlannerNode::Run(const std::function<bool()>& keep_running) {
   // Let durable reports of the executor arrive first: they acknowledge hand-overs and
   // raise the admission floor of each vehicle.
+  // This process's monotonic clock: only ever compared with itself.
+  auto clock = [] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  };
+  const auto presence_period = std::chrono::duration<double>(options_.presence_period_s);
+  auto next_presence = std::chrono::steady_clock::now();
+  auto presence = [&] {
+    if (std::chrono::steady_clock::now() < next_presence) return;
+    next_presence = std::chrono::steady_clock::now() +
+                    std::chrono::duration_cast<std::chrono::steady_clock::duration>(presence_period);
+    PublishPresence();
+    if (duplicate_id_) {
+      throw std::runtime_error("another planner runs with planner_id '" + options_.service.planner_id +
+                               "' on this domain: give each planner its own (planner.yaml, key planner_id)");
+    }
+  };
   const auto settle_until =
       std::chrono::steady_clock::now() + std::chrono::duration<double>(options_.startup_settle_s);
   while (keep_running() && std::chrono::steady_clock::now() < settle_until) {
+    presence();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  Publish(service_.Tick(clock()));  // the planners heard meanwhile: which vehicles are this one's
   Publish(service_.Recover());
   serving_ = true;
   for (int i = 0; i < options_.worker_threads; ++i) {
     workers_.emplace_back([this] { Worker(); });
   }
-  log::Info("ready ({} worker threads, journal {})", options_.worker_threads, journal_.path());
+  log::Info("ready ({} worker threads, journal {}, planner id '{}')", options_.worker_threads, journal_.path(),
+            options_.service.planner_id);
   auto next_tick = std::chrono::steady_clock::now();
   while (keep_running()) {
+    presence();
     std::vector<Request> batch;
     if (std::optional<msg::RetargetRequest> first = requests_.WaitFor(std::chrono::milliseconds(50))) {
       batch.push_back(FromMessage(*first));
@@ -231,9 +302,7 @@ void PlannerNode::Run(const std::function<bool()>& keep_running) {
     }
     if (std::chrono::steady_clock::now() >= next_tick) {
       next_tick = std::chrono::steady_clock::now() + std::chrono::milliseconds(100);
-      // This process's monotonic clock: only ever compared with itself.
-      const double now = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-      Publish(service_.Tick(now));
+      Publish(service_.Tick(clock()));
       WakeWorkers();
     }
   }

@@ -48,6 +48,12 @@ bool ServiceOptions::IsValid(std::string* error) const {
   if (!(std::isfinite(retransmit_interval_s) && retransmit_interval_s > 0)) {
     return fail("retransmit_interval_s must be > 0");
   }
+  if (planner_id.empty() || planner_id.size() > 64 ||
+      !std::all_of(planner_id.begin(), planner_id.end(), [](char c) { return c > ' ' && c < 127; })) {
+    return fail("planner_id must be 1..64 printable characters without spaces");
+  }
+  if (!(std::isfinite(member_lease_s) && member_lease_s > 0)) return fail("failover.lease_s must be > 0");
+  if (!(std::isfinite(takeover_delay_s) && takeover_delay_s >= 0)) return fail("failover.takeover_delay_s must be >= 0");
   return true;
 }
 
@@ -56,6 +62,7 @@ PlannerService::PlannerService(config::Fleet fleet, planner::PlannerOptions plan
     : fleet_(std::move(fleet)), options_(options), planner_(planner_options), journal_(journal) {
   std::string error;
   if (!options_.IsValid(&error)) throw std::invalid_argument("planner service options: " + error);
+  members_ = {options_.planner_id};
 }
 
 // ---- journal -----------------------------------------------------------------------------
@@ -65,6 +72,8 @@ PlannerService::PlannerService(config::Fleet fleet, planner::PlannerOptions plan
 //   P vehicle id planned_time                       handed over: schedule published
 //   K vehicle id                                    the executor acknowledged the hand-over
 //   F vehicle id state superseded_by planned_time reason    final state published
+//   X vehicle id                                    ended by another planner (several planners);
+//                                                   remembered, never published by this one
 
 void PlannerService::JournalRecord(const Record& r) {
   if (!journal_) return;
@@ -88,19 +97,22 @@ Publication PlannerService::Final(Record& r, State state, std::string reason, st
   r.reason = std::move(reason);
   r.superseded_by = superseded_by;
   r.answer.reset();
-  if (journal_) {
-    journal_->Append(journal::Fields("F")
-                         .Add(r.request.vehicle_id)
-                         .Add(r.request.request_id)
-                         .Add(static_cast<std::uint64_t>(state))
-                         .Add(superseded_by)
-                         .Add(r.planned_time)
-                         .Add(r.reason)
-                         .str());
-    ++journal_appends_;
-    dirty_ = true;
-  }
+  JournalFinal(r);
   return Republish(r);
+}
+
+void PlannerService::JournalFinal(const Record& r) {
+  if (!journal_) return;
+  journal_->Append(journal::Fields("F")
+                       .Add(r.request.vehicle_id)
+                       .Add(r.request.request_id)
+                       .Add(static_cast<std::uint64_t>(r.final_state))
+                       .Add(r.superseded_by)
+                       .Add(r.planned_time)
+                       .Add(r.reason)
+                       .str());
+  ++journal_appends_;
+  dirty_ = true;
 }
 
 Publication PlannerService::Republish(const Record& r) const {
@@ -137,6 +149,8 @@ void PlannerService::CompactIfNeeded() {
       if (r.phase == Phase::kHandedOver) {
         snapshot.push_back(journal::Fields("P").Add(vehicle).Add(id).Add(r.planned_time).str());
         if (r.acknowledged) snapshot.push_back(journal::Fields("K").Add(vehicle).Add(id).str());
+      } else if (r.phase == Phase::kFinal && r.elsewhere) {
+        snapshot.push_back(journal::Fields("X").Add(vehicle).Add(id).str());
       } else if (r.phase == Phase::kFinal) {
         snapshot.push_back(journal::Fields("F")
                                .Add(vehicle)
@@ -200,8 +214,13 @@ std::vector<Publication> PlannerService::Recover() {
       } else if (j.tag() == "K") {
         r.acknowledged = true;
         r.resend_needed = false;
+      } else if (j.tag() == "X") {
+        r.phase = Phase::kFinal;
+        r.elsewhere = true;
+        r.reason = "ended by another planner";
       } else if (j.tag() == "F") {
         finalized[vehicle].push_back(key.second);
+        r.elsewhere = false;
         r.phase = Phase::kFinal;
         r.final_state = static_cast<State>(j.Unsigned(3));
         r.superseded_by = j.Unsigned(4);
@@ -219,18 +238,20 @@ std::vector<Publication> PlannerService::Recover() {
     std::vector<const Record*> finals;
     for (auto id = ids.rbegin(); id != ids.rend() && finals.size() < kRepublishPerVehicle; ++id) {
       const auto r = records_.find({vehicle, *id});
-      if (r != records_.end() && r->second.phase == Phase::kFinal &&
+      if (r != records_.end() && r->second.phase == Phase::kFinal && !r->second.elsewhere &&
           std::find(finals.begin(), finals.end(), &r->second) == finals.end()) {
         finals.push_back(&r->second);
       }
     }
     for (auto r = finals.rbegin(); r != finals.rend(); ++r) out.push_back(Republish(**r));
   }
+  recovered_ = true;
   for (auto& [vehicle, q] : queues_) {
     for (const std::uint64_t id : q.order) {
       Record& r = records_.at({vehicle, id});
       // Queued when the planner stopped: the newest is queued again, Queue() closes older ones.
-      if (r.phase == Phase::kQueued) Queue(q, r, out);
+      // A vehicle this planner does not serve yet waits for its takeover (TakeOver).
+      if (r.phase == Phase::kQueued && ServesLocked(vehicle)) Queue(q, r, out);
     }
   }
   SyncJournal();
@@ -240,6 +261,9 @@ std::vector<Publication> PlannerService::Recover() {
 void PlannerService::ObserveAdmissionFloor(const std::string& vehicle_id, std::uint64_t seq) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (fleet_.Find(vehicle_id) == nullptr) return;
+  // Before serving: every vehicle. After: only the vehicles another planner serves (their
+  // floor is where a takeover continues from).
+  if (recovered_ && ServesLocked(vehicle_id)) return;
   VehicleQueue& q = queues_[vehicle_id];
   q.latest_seq = std::max(q.latest_seq, seq);
 }
@@ -259,6 +283,7 @@ void PlannerService::ObserveCommand(const std::string& vehicle_id, bool hold,
 
 void PlannerService::ObserveExecutorStatus(const std::string& vehicle_id, std::uint64_t request_id) {
   std::lock_guard<std::mutex> lock(mutex_);
+  if (fleet_.Find(vehicle_id) != nullptr) Bus(vehicle_id, request_id).executor = true;
   auto it = records_.find({vehicle_id, request_id});
   if (it == records_.end() || it->second.phase != Phase::kHandedOver || it->second.acknowledged) return;
   it->second.acknowledged = true;
@@ -313,6 +338,7 @@ std::optional<Publication> PlannerService::AdmitOne(const Request& request) {
                         " was already used for Psi = " + Fmt(r.request.target_angle_rad) + " rad, R = " +
                         Fmt(r.request.target_distance) + "; use a new request id");
     }
+    if (r.phase == Phase::kFinal && r.elsewhere) return std::nullopt;  // its final is another planner's
     if (r.phase == Phase::kFinal) return Republish(r);
     if (r.phase == Phase::kHandedOver && r.answer) {
       Publication p = Status(r.request, r.seq, State::kPlanned, r.answer->reason);
@@ -386,6 +412,18 @@ std::vector<Publication> PlannerService::Admit(const std::vector<Request>& reque
   std::lock_guard<std::mutex> lock(mutex_);
   std::vector<Publication> out;
   for (const Request& request : requests) {
+    if (!ServesLocked(request.vehicle_id)) {
+      // Another planner serves it (or this one takes it over soon): kept, so a takeover
+      // loses no request that its owner read but never acknowledged.
+      if (fleet_.Find(request.vehicle_id) == nullptr) continue;  // its owner rejects it
+      std::deque<Request>& kept = shadow_[request.vehicle_id];
+      const bool known = std::any_of(kept.begin(), kept.end(), [&](const Request& k) {
+        return k.request_id == request.request_id;
+      });
+      if (!known) kept.push_back(request);
+      while (kept.size() > static_cast<std::size_t>(options_.records_per_vehicle)) kept.pop_front();
+      continue;
+    }
     std::optional<Publication> p = AdmitOne(request);
     for (Publication& c : pending_closures_) out.push_back(std::move(c));
     pending_closures_.clear();
@@ -564,6 +602,7 @@ std::vector<Publication> PlannerService::Tick(double now_s) {
   std::lock_guard<std::mutex> lock(mutex_);
   now_s_ = now_s;
   std::vector<Publication> out;
+  UpdateMembership(now_s, out);
   for (auto& [vehicle, q] : queues_) {
     for (const std::uint64_t id : q.order) {
       Record& r = records_.at({vehicle, id});
@@ -577,7 +616,7 @@ std::vector<Publication> PlannerService::Tick(double now_s) {
         out.push_back(std::move(p));
         r.sent = true;
           r.sent_at = now_s;
-      } else if (r.resend_needed) {
+      } else if (r.resend_needed && ServesLocked(vehicle)) {
         const bool newest = r.seq == q.latest_seq && id == q.latest_request_id;
         if (newest && !q.pending && !q.solving) {
           q.pending = id;  // solved again, published again (Finish)
@@ -616,6 +655,336 @@ void PlannerService::Prune(VehicleQueue& q, const std::string& vehicle) {
     }
   }
   q.order.swap(kept);
+}
+
+}  // namespace retarget::planner_node
+
+// ---- several planners ----------------------------------------------------------------------
+
+namespace retarget::planner_node {
+namespace {
+
+// FNV-1a 64 of the text, then splitmix64's finaliser: the same on every host and build.
+std::uint64_t RendezvousHash(const std::string& planner_id, const std::string& vehicle_id) {
+  std::uint64_t h = 14695981039346656037ull;
+  auto add = [&h](unsigned char c) {
+    h ^= c;
+    h *= 1099511628211ull;
+  };
+  for (const char c : planner_id) add(static_cast<unsigned char>(c));
+  add(0);
+  for (const char c : vehicle_id) add(static_cast<unsigned char>(c));
+  h ^= h >> 30;
+  h *= 0xbf58476d1ce4e5b9ull;
+  h ^= h >> 27;
+  h *= 0x94d049bb133111ebull;
+  h ^= h >> 31;
+  return h;
+}
+
+std::string Join(const std::vector<std::string>& items) {
+  std::string out;
+  for (const std::string& i : items) out += (out.empty() ? "" : ", ") + i;
+  return out;
+}
+
+// How long a gaining planner waits at most for the previous (live) owner to finish what it
+// acknowledged before taking the vehicle over anyway.
+constexpr double kDrainLimitS = 30.0;
+
+}  // namespace
+
+std::string PlannerService::OwnerOf(const std::vector<std::string>& members, const std::string& vehicle_id) {
+  std::string best;
+  std::uint64_t best_hash = 0;
+  for (const std::string& m : members) {
+    const std::uint64_t h = RendezvousHash(m, vehicle_id);
+    if (best.empty() || h > best_hash || (h == best_hash && m < best)) {
+      best = m;
+      best_hash = h;
+    }
+  }
+  return best;
+}
+
+bool PlannerService::ObservePresence(const std::string& planner_id, std::uint64_t nonce, double now_s) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (planner_id == options_.planner_id) return nonce == nonce_;
+  heard_[planner_id] = now_s;
+  return true;
+}
+
+void PlannerService::SetNonce(std::uint64_t nonce) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  nonce_ = nonce;
+}
+
+std::vector<std::string> PlannerService::Members() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return members_;
+}
+
+bool PlannerService::Serves(const std::string& vehicle_id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return ServesLocked(vehicle_id);
+}
+
+bool PlannerService::ServesLocked(const std::string& vehicle_id) const {
+  if (members_.size() == 1) return takeovers_.count(vehicle_id) == 0;  // alone: every vehicle
+  return OwnerOf(members_, vehicle_id) == options_.planner_id && takeovers_.count(vehicle_id) == 0;
+}
+
+PlannerService::BusRecord& PlannerService::Bus(const std::string& vehicle_id, std::uint64_t request_id) {
+  BusVehicle& v = bus_[vehicle_id];
+  auto [it, added] = v.requests.try_emplace(request_id);
+  if (added) {
+    v.order.push_back(request_id);
+    // Bounded like the records: the oldest are forgotten first.
+    const std::size_t limit = 2 * static_cast<std::size_t>(options_.records_per_vehicle) + 16;
+    while (v.order.size() > limit) {
+      v.requests.erase(v.order.front());
+      v.order.pop_front();
+    }
+  }
+  return v.requests.at(request_id);
+}
+
+void PlannerService::ObservePlannerStatus(const BusStatus& s) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (fleet_.Find(s.vehicle_id) == nullptr) return;
+  BusRecord& b = Bus(s.vehicle_id, s.request_id);
+  if (s.admission_seq > 0) {
+    b.seq = s.admission_seq;
+    BusVehicle& v = bus_[s.vehicle_id];
+    if (!lifecycle::IsReplanId(s.request_id) && s.admission_seq >= v.max_seq) {
+      v.max_seq = s.admission_seq;
+      v.max_seq_request_id = s.request_id;
+    }
+  }
+  switch (s.state) {
+    case State::kReceived: b.received = true; break;
+    case State::kPlanned:
+      b.planned = true;
+      b.planned_time = s.planned_time;
+      break;
+    case State::kRejected:
+    case State::kPlanFailed:
+    case State::kAborted:
+    case State::kCompleted:
+      if (!b.final) {
+        b.final = true;
+        b.final_state = s.state;
+        b.reason = s.reason;
+        b.superseded_by = s.superseded_by;
+        b.planned_time = s.planned_time;
+      }
+      break;
+    case State::kExecuting: break;
+  }
+}
+
+bool PlannerService::DrainedOnBus(const std::string& vehicle_id) const {
+  const auto v = bus_.find(vehicle_id);
+  if (v == bus_.end()) return true;
+  for (const auto& [id, b] : v->second.requests) {
+    if (b.final || b.executor) continue;
+    if (b.received && !b.planned) return false;                               // acknowledged, not answered
+    if (b.planned && !lifecycle::IsReplanId(id)) return false;                // handed over, not acknowledged
+  }
+  return true;
+}
+
+void PlannerService::UpdateMembership(double now_s, std::vector<Publication>& out) {
+  const std::string& self = options_.planner_id;
+  std::vector<std::string> live{self};
+  for (auto it = heard_.begin(); it != heard_.end();) {
+    if (now_s - it->second > options_.member_lease_s) {
+      log::Warn("planner '{}' not heard from for {:.3g} s (lease {:g} s): taken as gone", it->first,
+                now_s - it->second, options_.member_lease_s);
+      it = heard_.erase(it);
+      continue;
+    }
+    live.push_back(it->first);
+    ++it;
+  }
+  std::sort(live.begin(), live.end());
+  if (!members_known_ || live != members_) {
+    // At the first computation, the vehicles this planner owns were the others' until now.
+    std::vector<std::string> before = members_;
+    if (!members_known_) {
+      before.clear();
+      for (const std::string& m : live) {
+        if (m != self) before.push_back(m);
+      }
+    }
+    members_known_ = true;
+    if (live != members_ || live.size() > 1) log::Info("planners of this domain: {}", Join(live));
+    for (const config::VehicleConfig& vehicle : fleet_.vehicles) {
+      const std::string was = OwnerOf(before, vehicle.id);
+      const std::string now_owner = OwnerOf(live, vehicle.id);
+      if (now_owner != self) {
+        if (takeovers_.erase(vehicle.id) > 0 || was == self) {
+          log::Info("{} is served by planner '{}' from now on", vehicle.id, now_owner);
+        }
+        continue;
+      }
+      if (was == self || was.empty()) continue;  // kept, or alone from the start
+      PendingTakeover& t = takeovers_[vehicle.id];
+      if (t.previous_owner.empty()) t.previous_owner = was;  // the one that had it
+      t.since = now_s;
+      log::Info("{} gained from planner '{}': served after {:g} s", vehicle.id, was, options_.takeover_delay_s);
+    }
+    members_ = live;
+  }
+  if (!recovered_) return;  // the journal first (Recover), then takeovers
+  for (auto it = takeovers_.begin(); it != takeovers_.end();) {
+    const PendingTakeover& t = it->second;
+    const bool previous_alive = std::binary_search(members_.begin(), members_.end(), t.previous_owner);
+    const double waited = now_s - t.since;
+    if (waited < options_.takeover_delay_s ||
+        (previous_alive && !DrainedOnBus(it->first) && waited < options_.takeover_delay_s + kDrainLimitS)) {
+      ++it;
+      continue;
+    }
+    const std::string vehicle = it->first;
+    it = takeovers_.erase(it);
+    TakeOver(vehicle, out);
+  }
+}
+
+void PlannerService::TakeOver(const std::string& vehicle, std::vector<Publication>& out) {
+  VehicleQueue& q = queues_[vehicle];
+  BusVehicle& bus = bus_[vehicle];
+  std::map<std::uint64_t, Request> seen;
+  for (const Request& r : shadow_[vehicle]) seen[r.request_id] = r;
+  // Admission order continues above everything the bus showed.
+  if (bus.max_seq > q.latest_seq) {
+    q.latest_seq = bus.max_seq;
+    q.latest_request_id = bus.max_seq_request_id;
+  }
+  std::size_t adopted = 0, ended = 0, fresh = 0;
+  // What the bus says moves this planner's records forward, never back.
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> by_seq;  // (seq, request id)
+  for (const std::uint64_t id : bus.order) by_seq.emplace_back(bus.requests.at(id).seq, id);
+  std::stable_sort(by_seq.begin(), by_seq.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& [seq, id] : by_seq) {
+    const BusRecord& b = bus.requests.at(id);
+    const Key key{vehicle, id};
+    auto it = records_.find(key);
+    if (it != records_.end() && it->second.phase == Phase::kFinal) continue;
+    if (it == records_.end()) {
+      if (b.seq == 0) continue;  // refused at admission (not acknowledged), or only the executor's
+      const auto content = seen.find(id);
+      if (content == seen.end()) {
+        if (b.final || b.planned || b.executor) continue;  // answered; nothing left to do
+        // Acknowledged by a planner that stopped, but its content never reached this one
+        // (sent before it started, by a sender that has exited): ended, with the reason.
+        Record r;
+        r.request.vehicle_id = vehicle;
+        r.request.request_id = id;
+        r.request.target_angle_rad = std::nan("");
+        r.request.target_distance = std::nan("");
+        r.seq = b.seq;
+        Remember(q, id);
+        Record& stored = records_[key] = r;
+        JournalRecord(stored);
+        out.push_back(Final(stored, State::kRejected,
+                            "taken over by planner '" + options_.planner_id +
+                                "' from a planner that stopped, which never showed it the request's content; send it "
+                                "again"));
+        ++ended;
+        continue;
+      }
+      Record r;
+      r.request = content->second;
+      r.seq = b.seq;
+      Remember(q, id);
+      it = records_.emplace(key, r).first;
+      JournalRecord(it->second);
+    }
+    Record& r = it->second;
+    if (b.final) {
+      // Ended by the other planner (or by the executor): remembered with that final.
+      r.phase = Phase::kFinal;
+      r.final_state = b.final_state;
+      r.reason = b.reason;
+      r.superseded_by = b.superseded_by;
+      r.planned_time = b.planned_time;
+      r.answer.reset();
+      r.elsewhere = false;
+      JournalFinal(r);
+      continue;
+    }
+    if (b.planned || b.executor) {
+      // Handed over: the executor owns it. Not acknowledged yet: solved and sent again (Tick),
+      // as after a restart, unless this planner still holds its schedule.
+      if (r.phase != Phase::kHandedOver) {
+        r.phase = Phase::kHandedOver;
+        r.planned_time = b.planned_time;
+        r.answer.reset();
+        if (journal_) {
+          journal_->Append(journal::Fields("P").Add(vehicle).Add(id).Add(r.planned_time).str());
+          ++journal_appends_;
+          dirty_ = true;
+        }
+      }
+      const bool acknowledged = b.executor || r.request.replaces_request_id != 0;
+      if (acknowledged && !r.acknowledged && journal_) {
+        journal_->Append(journal::Fields("K").Add(vehicle).Add(id).str());
+        ++journal_appends_;
+        dirty_ = true;
+      }
+      r.acknowledged = r.acknowledged || acknowledged;
+      r.resend_needed = !r.acknowledged && !r.answer;
+      continue;
+    }
+    if (r.phase == Phase::kQueued) ++adopted;  // acknowledged, not answered: served by this planner
+  }
+  // This planner's own unanswered records that the bus shows nothing of: still this
+  // planner's to answer if newer than anything on the bus; an older one was ended by the
+  // planner that had the vehicle meanwhile (its statuses may have left the durable history).
+  std::vector<Record*> queued;
+  for (const std::uint64_t id : q.order) {
+    Record& r = records_.at({vehicle, id});
+    if (r.phase != Phase::kQueued) continue;
+    const auto b = bus.requests.find(id);
+    const bool on_bus = b != bus.requests.end() && b->second.seq > 0;
+    if (!on_bus && r.seq <= bus.max_seq && r.request.replaces_request_id == 0) {
+      r.phase = Phase::kFinal;
+      r.elsewhere = true;
+      r.reason = "ended by another planner";
+      if (journal_) {
+        journal_->Append(journal::Fields("X").Add(vehicle).Add(id).str());
+        ++journal_appends_;
+        dirty_ = true;
+      }
+      continue;
+    }
+    queued.push_back(&r);
+  }
+  std::stable_sort(queued.begin(), queued.end(), [](const Record* a, const Record* b) { return a->seq < b->seq; });
+  if (!q.solving) q.pending.reset();
+  for (Record* r : queued) {
+    if (q.pending && *q.pending == r->request.request_id) continue;
+    Queue(q, *r, out);
+  }
+  // Requests read while another planner served the vehicle that it never acknowledged.
+  for (const Request& request : shadow_[vehicle]) {
+    const auto b = bus.requests.find(request.request_id);
+    if (b != bus.requests.end() && (b->second.seq > 0 || b->second.final)) continue;  // answered by its owner
+    if (records_.count({vehicle, request.request_id}) > 0) continue;
+    std::optional<Publication> p = AdmitOne(request);
+    for (Publication& c : pending_closures_) out.push_back(std::move(c));
+    pending_closures_.clear();
+    if (p) out.push_back(std::move(*p));
+    ++fresh;
+  }
+  shadow_.erase(vehicle);
+  Prune(q, vehicle);
+  log::Info("{} taken over by planner '{}': admission floor {}, {} acknowledged requests adopted, {} ended, {} "
+            "unacknowledged admitted",
+            vehicle, options_.planner_id, q.latest_seq, adopted, ended, fresh);
 }
 
 }  // namespace retarget::planner_node

@@ -1,6 +1,7 @@
 // The planner process's request handling without DDS: rejections with reasons, duplicate
 // requests, initial states from telemetry, and a real solve through the planner library.
 #include "retarget/planner_node/planner_service.hpp"
+#include "service_test_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,42 +13,14 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-config::Fleet PaperFleet() {
-  config::Fleet fleet;
-  const char* ids[] = {"sc-a", "sc-b", "sc-c", "sc-d"};
-  const core::Model models[] = {core::Model::A, core::Model::B, core::Model::C, core::Model::D};
-  for (int i = 0; i < 4; ++i) {
-    config::VehicleConfig v;
-    v.id = ids[i];
-    v.vehicle.model = models[i];
-    fleet.vehicles.push_back(v);
-  }
-  return fleet;
-}
-
-Request Make(const std::string& vehicle, std::uint64_t id, double psi, double distance = 100.0) {
-  Request r;
-  r.vehicle_id = vehicle;
-  r.request_id = id;
-  r.target_angle_rad = psi;
-  r.target_distance = distance;
-  return r;
-}
+using testing_support::Make;
+using testing_support::PaperFleet;
+using testing_support::SolveAll;
 
 using lifecycle::State;
 
 // Admits one request; returns what the service said.
 std::vector<Publication> AdmitOne(PlannerService& service, const Request& r) { return service.Admit({r}); }
-
-// Solves every queued job; returns what was published.
-std::vector<Publication> SolveAll(PlannerService& service) {
-  std::vector<Publication> out;
-  while (std::optional<Job> job = service.TakeJob()) {
-    const Answer a = service.Solve(*job);
-    for (Publication& p : service.Finish(*job, a)) out.push_back(std::move(p));
-  }
-  return out;
-}
 
 // The one publication about `id`, or a failed test.
 const Publication& About(const std::vector<Publication>& pubs, std::uint64_t id) {

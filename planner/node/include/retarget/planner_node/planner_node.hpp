@@ -3,9 +3,12 @@
 // Reads:  retarget/request (RetargetRequest), retarget/telemetry (Telemetry, for the current
 //         state), retarget/command (TorqueCommand, the torques a vehicle will apply next),
 //         retarget/status (RetargetStatus: the executor's reports acknowledge hand-overs;
-//         every admission_seq seen before serving is a floor for new ones).
+//         every admission_seq seen before serving is a floor for new ones; the other
+//         planners' statuses are what a takeover continues from),
+//         retarget/planner_presence (RetargetStatus keyed by planner id: the live planners).
 // Writes: retarget/schedule (TorqueSchedule), retarget/status (RetargetStatus, source planner:
 //         received, rejected, planned, plan_failed, aborted when superseded before planning).
+//         retarget/planner_presence (this planner's presence, every failover.presence_period_s).
 // Keeps:  <state_dir>/journal.log (docs/PROTOCOL.md), replayed on start.
 //
 // Requests are admitted in batches on the node's own thread (one journal sync per batch,
@@ -41,6 +44,7 @@ struct NodeOptions {
   std::string state_dir;           ///< folder of journal.log; empty: journal::DefaultStateDir
   std::string fleet_file = "vehicles.yaml";  ///< in the config folder (key fleet_file, as every process)
   std::string security_dir;        ///< DDS Security folder (key security_dir); empty: none
+  double presence_period_s = 0.25; ///< presence samples this often (failover.presence_period_s)
   ServiceOptions service;
   planner::PlannerOptions planner;
 };
@@ -51,6 +55,13 @@ struct NodeOptions {
 NodeOptions LoadNodeOptions(const config::Settings& settings);
 /// The same from values already checked (tests: SettingValues::Unread()).
 NodeOptions NodeOptionsFrom(const config::SettingValues& values);
+/// The planner id when the key planner_id is empty: "<host name>-<pid>", at most 64
+/// printable characters.
+std::string DefaultPlannerId();
+
+/// The topic of the planners' presence samples (type RetargetStatus: vehicle_id holds the
+/// planner id, request_id its incarnation nonce; docs/PROTOCOL.md, "Several planners").
+inline constexpr const char* kPresenceTopic = "retarget/planner_presence";
 
 class PlannerNode {
  public:
@@ -63,6 +74,7 @@ class PlannerNode {
 
  private:
   void Publish(const std::vector<Publication>& publications);
+  void PublishPresence();
   void Worker();
   void WakeWorkers();
 
@@ -77,6 +89,10 @@ class PlannerNode {
   dds::Reader<msg::Telemetry> telemetry_;
   dds::Reader<msg::TorqueCommand> commands_;
   dds::Reader<msg::RetargetStatus> statuses_;
+  std::atomic<bool> duplicate_id_{false};  // another planner runs with this planner's id
+  std::uint64_t nonce_ = 0;
+  dds::Reader<msg::RetargetStatus> presence_in_;
+  dds::Writer<msg::RetargetStatus> presence_out_;
   dds::Writer<msg::TorqueSchedule> schedules_;
   dds::Writer<msg::RetargetStatus> status_;
   std::mutex publish_mutex_;

@@ -86,6 +86,16 @@ struct ServiceOptions {
   /// Seconds (the caller's clock, Tick) between re-publications of a schedule the executor
   /// has not acknowledged yet.
   double retransmit_interval_s = 1.0;
+  /// Scale-out (docs/PROTOCOL.md, "Several planners"): this planner's name among the planners
+  /// of the domain (1..64 printable characters, unique). Alone (no other planner heard),
+  /// the service behaves as a single planner.
+  std::string planner_id = "planner";
+  /// Seconds (the caller's clock) after which a planner not heard from (ObservePresence) is
+  /// taken as dead and its vehicles are taken over.
+  double member_lease_s = 2.0;
+  /// Seconds a planner that gains a vehicle waits after the membership change before it
+  /// serves it (the previous owner's last publications arrive meanwhile).
+  double takeover_delay_s = 2.0;
   /// Checks every field; false with the field named in *error.
   bool IsValid(std::string* error) const;
 };
@@ -116,6 +126,33 @@ class PlannerService {
   /// hand-over is acknowledged; the schedule is no longer re-sent).
   void ObserveExecutorStatus(const std::string& vehicle_id, std::uint64_t request_id);
 
+  // ---- several planners (docs/PROTOCOL.md, "Several planners") --------------------------
+  /// The owner of a vehicle among `members`: the highest rendezvous hash of (planner id,
+  /// vehicle id) (FNV-1a 64, the same on every host); empty when `members` is empty.
+  static std::string OwnerOf(const std::vector<std::string>& members, const std::string& vehicle_id);
+  /// A presence sample of planner `planner_id` (incarnation `nonce`) arrived at `now_s` (the
+  /// caller's clock). False when it names this planner with another nonce: two planners run
+  /// with one id, and this one must stop (fail-stop) rather than serve vehicles twice.
+  bool ObservePresence(const std::string& planner_id, std::uint64_t nonce, double now_s);
+  /// This planner's own incarnation nonce (what its presence samples carry).
+  void SetNonce(std::uint64_t nonce);
+  /// A planner's status seen on the bus (any planner's, this one's too): what the owner
+  /// did, which a planner that takes the vehicle over continues from.
+  struct BusStatus {
+    std::string vehicle_id;
+    std::uint64_t request_id = 0;
+    std::uint64_t admission_seq = 0;
+    lifecycle::State state = lifecycle::State::kReceived;
+    std::string reason;
+    std::uint64_t superseded_by = 0;
+    double planned_time = 0.0;
+  };
+  void ObservePlannerStatus(const BusStatus& status);
+  /// The live planners (this one included), sorted.
+  std::vector<std::string> Members() const;
+  /// True when this planner admits requests of the vehicle now.
+  bool Serves(const std::string& vehicle_id) const;
+
   /// Admits a batch of requests: validation, duplicates, admission sequence, journal (one
   /// sync for the batch, before anything is acknowledged). Never throws except when the
   /// journal cannot be written (std::runtime_error: the planner must stop, fail-stop).
@@ -129,7 +166,9 @@ class PlannerService {
   /// state; "aborted, superseded" when a newer request of the vehicle was admitted meanwhile.
   std::vector<Publication> Finish(const Job& job, const Answer& answer);
   /// Periodic work on the caller's clock (seconds, any epoch): re-sends schedules the
-  /// executor has not acknowledged, queues again those a restart lost.
+  /// executor has not acknowledged, queues again those a restart lost; with several
+  /// planners, expires members not heard from within member_lease_s and takes over the
+  /// vehicles this planner gains (after takeover_delay_s). Call it once before Recover().
   std::vector<Publication> Tick(double now_s);
 
   /// Requests remembered (all vehicles), for tests and the soak benchmark.
@@ -150,6 +189,7 @@ class PlannerService {
     double planned_time = 0.0;
     std::uint64_t superseded_by = 0;
     bool acknowledged = false;            // handed over and seen by the executor
+    bool elsewhere = false;               // kFinal: ended by another planner, final not known here
     bool resend_needed = false;           // handed over before a restart: no schedule held
     std::shared_ptr<const Answer> answer; // held while handed over and unacknowledged
     bool sent = false;                    // published at least once (sent_at valid)
@@ -162,6 +202,29 @@ class PlannerService {
     std::uint64_t pending_order = 0;      // global admission counter of the pending one
     bool solving = false;
     std::deque<std::uint64_t> order;      // remembered request ids, oldest first
+  };
+  // What the bus said about one request (any planner's status, the executor's).
+  struct BusRecord {
+    std::uint64_t seq = 0;
+    bool received = false;
+    bool planned = false;
+    bool executor = false;
+    bool final = false;
+    lifecycle::State final_state = lifecycle::State::kAborted;
+    std::string reason;
+    std::uint64_t superseded_by = 0;
+    double planned_time = 0.0;
+  };
+  struct BusVehicle {
+    std::map<std::uint64_t, BusRecord> requests;
+    std::deque<std::uint64_t> order;      // oldest first, for the bound
+    std::uint64_t max_seq = 0;
+    std::uint64_t max_seq_request_id = 0;
+  };
+  // A vehicle this planner gained and does not serve yet.
+  struct PendingTakeover {
+    double since = 0.0;
+    std::string previous_owner;           // empty: nobody owned it before
   };
   struct Observation {
     std::optional<double> sim_time;
@@ -177,8 +240,14 @@ class PlannerService {
   void Remember(VehicleQueue& queue, std::uint64_t request_id);
   void Prune(VehicleQueue& queue, const std::string& vehicle_id);
   void JournalRecord(const Record& record);
+  void JournalFinal(const Record& record);
   void CompactIfNeeded();
   void SyncJournal();
+  bool ServesLocked(const std::string& vehicle_id) const;
+  void UpdateMembership(double now_s, std::vector<Publication>& out);
+  bool DrainedOnBus(const std::string& vehicle_id) const;
+  void TakeOver(const std::string& vehicle_id, std::vector<Publication>& out);
+  BusRecord& Bus(const std::string& vehicle_id, std::uint64_t request_id);
 
   config::Fleet fleet_;
   ServiceOptions options_;
@@ -192,7 +261,18 @@ class PlannerService {
   std::uint64_t journal_appends_ = 0;
   double now_s_ = 0.0;
   bool dirty_ = false;
+  bool recovered_ = false;                // Recover() has run
   std::vector<Publication> pending_closures_;  // closures made while admitting one request
+  // Several planners: the planners heard from (id -> last heard, caller's clock), the
+  // members the ownership was last computed over, vehicles gained but not served yet,
+  // requests of vehicles not served (kept for a takeover), and what the bus said.
+  std::uint64_t nonce_ = 0;
+  std::map<std::string, double> heard_;
+  std::vector<std::string> members_;
+  bool members_known_ = false;            // Tick has computed the membership once
+  std::map<std::string, PendingTakeover> takeovers_;
+  std::map<std::string, std::deque<Request>> shadow_;
+  std::map<std::string, BusVehicle> bus_;
 };
 
 }  // namespace retarget::planner_node
