@@ -788,8 +788,10 @@ bool PlannerService::DrainedOnBus(const std::string& vehicle_id) const {
   if (v == bus_.end()) return true;
   for (const auto& [id, b] : v->second.requests) {
     if (b.final || b.executor) continue;
-    if (b.received && !b.planned) return false;                               // acknowledged, not answered
-    if (b.planned && !lifecycle::IsReplanId(id)) return false;                // handed over, not acknowledged
+    if (b.received && !b.planned) return false;  // acknowledged, not answered
+    // The newest hand-over not acknowledged by the executor yet (its owner re-sends it). An
+    // older one is superseded, and its acknowledgement may have left the durable history.
+    if (b.planned && !lifecycle::IsReplanId(id) && b.seq == v->second.max_seq) return false;
   }
   return true;
 }
