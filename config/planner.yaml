@@ -51,7 +51,8 @@ planner_id: ""
 failover:
   # Presence published this often (topic retarget/planner_presence).
   presence_period_s: 0.25
-  # A planner not heard from within this is taken as gone.
+  # A planner not heard from within this is taken as gone; a starting planner listens this
+  # long (at least) before it serves.
   lease_s: 2.0
   # A gaining planner serves a vehicle this long after the membership change (and, while the
   # previous owner lives, once it has finished what it acknowledged).

@@ -70,8 +70,9 @@ const SettingsScheme& PlannerScheme() {
           .Number("failover.presence_period_s", 0.25, Above(0), AtMost(60), "s",
                   "The planner publishes its presence (topic retarget/planner_presence) this often.")
           .Number("failover.lease_s", 2.0, Above(0), AtMost(3600), "s",
-                  "A planner not heard from within this is taken as gone and its vehicles are taken over. More "
-                  "than a few presence periods (a lost sample or a slow host must not look like a death).")
+                  "A planner not heard from within this is taken as gone and its vehicles are taken over; a "
+                  "starting planner listens this long (at least) before it serves. More than a few presence "
+                  "periods (a lost sample or a slow host must not look like a death).")
           .Number("failover.takeover_delay_s", 2.0, AtLeast(0), AtMost(3600), "s",
                   "A planner that gains a vehicle serves it this long after the membership change, so the "
                   "previous owner's last statuses have arrived (and, when the previous owner is alive, once "

@@ -124,7 +124,8 @@ PlannerNode::PlannerNode(dds::Participant& participant, config::Fleet fleet, Nod
         o.topic_name = kPresenceTopic;
         o.on_sample = [this](const msg::RetargetStatus& s) {
           const double now = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-          if (!service_.ObservePresence(s.vehicle_id().to_string(), s.request_id(), now)) duplicate_id_ = true;
+          const bool leaving = s.state() == msg::RetargetState::ABORTED;
+          if (!service_.ObservePresence(s.vehicle_id().to_string(), s.request_id(), now, leaving)) duplicate_id_ = true;
         };
         return o;
       }()),
@@ -202,14 +203,14 @@ void PlannerNode::Publish(const std::vector<Publication>& publications) {
   }
 }
 
-void PlannerNode::PublishPresence() {
+void PlannerNode::PublishPresence(bool leaving) {
   msg::RetargetStatus s;
   s.vehicle_id(options_.service.planner_id);
   s.request_id(nonce_);
   s.stamp_s(dds::WallClockSeconds());
   s.source(msg::StatusSource::SOURCE_PLANNER);
-  s.state(msg::RetargetState::RECEIVED);
-  s.reason("planner presence");
+  s.state(leaving ? msg::RetargetState::ABORTED : msg::RetargetState::RECEIVED);
+  s.reason(leaving ? "planner stopping" : "planner presence");
   presence_out_.Write(s);
 }
 
@@ -265,8 +266,14 @@ void PlannerNode::Run(const std::function<bool()>& keep_running) {
                                "' on this domain: give each planner its own (planner.yaml, key planner_id)");
     }
   };
+  // Also listen for the other planners for a whole lease before deciding which vehicles are
+  // this one's: a live planner is heard within it (else it counts as gone anyway).
   const auto settle_until =
-      std::chrono::steady_clock::now() + std::chrono::duration<double>(options_.startup_settle_s);
+      std::max(std::chrono::steady_clock::now() +
+                   std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                       std::chrono::duration<double>(options_.startup_settle_s)),
+               started_at_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                 std::chrono::duration<double>(options_.service.member_lease_s)));
   while (keep_running() && std::chrono::steady_clock::now() < settle_until) {
     presence();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -310,6 +317,8 @@ void PlannerNode::Run(const std::function<bool()>& keep_running) {
   WakeWorkers();
   for (std::thread& t : workers_) t.join();
   workers_.clear();
+  PublishPresence(/*leaving=*/true);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // time to deliver it (reliable)
 }
 
 }  // namespace retarget::planner_node

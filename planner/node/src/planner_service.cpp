@@ -707,9 +707,14 @@ std::string PlannerService::OwnerOf(const std::vector<std::string>& members, con
   return best;
 }
 
-bool PlannerService::ObservePresence(const std::string& planner_id, std::uint64_t nonce, double now_s) {
+bool PlannerService::ObservePresence(const std::string& planner_id, std::uint64_t nonce, double now_s,
+                                     bool leaving) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (planner_id == options_.planner_id) return nonce == nonce_;
+  if (leaving) {
+    if (heard_.erase(planner_id) > 0) log::Info("planner '{}' stopped", planner_id);
+    return true;
+  }
   heard_[planner_id] = now_s;
   return true;
 }

@@ -117,12 +117,17 @@ TEST(PlannerOwnership, EachVehicleHasOneOwnerAndAStoppedMemberMovesOnlyItsVehicl
   EXPECT_EQ(PlannerService::OwnerOf({}, "v1"), "");
 }
 
-TEST(PlannerOwnership, APlannerIdHeardWithAnotherNonceIsADuplicate) {
+TEST(PlannerOwnership, APlannerIdHeardWithAnotherNonceIsADuplicateAndAGoodbyeEndsAMembership) {
   PlannerService s(Fleet(), planner::PlannerOptions(), Options("p1"), nullptr);
   s.SetNonce(7);
   EXPECT_TRUE(s.ObservePresence("p1", 7, 0.0));   // its own sample
   EXPECT_TRUE(s.ObservePresence("p2", 9, 0.0));
   EXPECT_FALSE(s.ObservePresence("p1", 8, 0.0));  // another process with the same id
+  s.Tick(0.0);
+  EXPECT_EQ(s.Members(), (std::vector<std::string>{"p1", "p2"}));
+  s.ObservePresence("p2", 9, 0.5, /*leaving=*/true);  // its goodbye: gone without waiting for the lease
+  s.Tick(0.6);
+  EXPECT_EQ(s.Members(), (std::vector<std::string>{"p1"}));
 }
 
 class TwoPlanners : public ::testing::Test {

@@ -74,7 +74,8 @@ class PlannerNode {
 
  private:
   void Publish(const std::vector<Publication>& publications);
-  void PublishPresence();
+  /// `leaving`: the goodbye of a clean stop (state ABORTED), so the others take over at once.
+  void PublishPresence(bool leaving = false);
   void Worker();
   void WakeWorkers();
 
@@ -91,6 +92,7 @@ class PlannerNode {
   dds::Reader<msg::RetargetStatus> statuses_;
   std::atomic<bool> duplicate_id_{false};  // another planner runs with this planner's id
   std::uint64_t nonce_ = 0;
+  std::chrono::steady_clock::time_point started_at_ = std::chrono::steady_clock::now();
   dds::Reader<msg::RetargetStatus> presence_in_;
   dds::Writer<msg::RetargetStatus> presence_out_;
   dds::Writer<msg::TorqueSchedule> schedules_;

@@ -133,7 +133,8 @@ class PlannerService {
   /// A presence sample of planner `planner_id` (incarnation `nonce`) arrived at `now_s` (the
   /// caller's clock). False when it names this planner with another nonce: two planners run
   /// with one id, and this one must stop (fail-stop) rather than serve vehicles twice.
-  bool ObservePresence(const std::string& planner_id, std::uint64_t nonce, double now_s);
+  /// `leaving`: the planner said goodbye (a clean stop): gone at once, without the lease.
+  bool ObservePresence(const std::string& planner_id, std::uint64_t nonce, double now_s, bool leaving = false);
   /// This planner's own incarnation nonce (what its presence samples carry).
   void SetNonce(std::uint64_t nonce);
   /// A planner's status seen on the bus (any planner's, this one's too): what the owner
