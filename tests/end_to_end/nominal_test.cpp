@@ -1,6 +1,8 @@
 // Nominal retargets of each model, two vehicles at once, and a preempting request.
 #include "system_fixture.hpp"
 
+#include <map>
+
 namespace retarget::e2e {
 namespace {
 
@@ -21,16 +23,22 @@ void ExpectEachModelCompletesOnTheMinimumTime(System& system) {
     ASSERT_TRUE(h.schedule) << vehicle;
     EXPECT_TRUE(h.schedule->optimal());
     EXPECT_NEAR(h.schedule->final_time(), final_status->planned_time(), 1e-12);
-    // The lifecycle (planner's and executor's reports; the plant also reports each command
-    // it accepts) went through received, planned, executing, completed in that order.
-    std::vector<msg::RetargetState> seen;
+    // The lifecycle: the planner reported received then planned, the executor executing then
+    // completed (the plant also reports each command it accepts). Each writer's reports arrive
+    // in the order it wrote them; the planner's and the executor's may interleave differently
+    // at this reader (two writers, DDS orders neither against the other: seen once under load,
+    // the executor's "executing" before the planner's "planned").
+    std::map<msg::StatusSource, std::vector<msg::RetargetState>> seen;
     for (const auto& s : h.statuses) {
-      if (s.source() == msg::StatusSource::SOURCE_PLANT_SIM) continue;
-      if (seen.empty() || seen.back() != s.state()) seen.push_back(s.state());
+      std::vector<msg::RetargetState>& of = seen[s.source()];
+      if (s.source() != msg::StatusSource::SOURCE_PLANT_SIM && (of.empty() || of.back() != s.state())) {
+        of.push_back(s.state());
+      }
     }
-    const std::vector<msg::RetargetState> expected = {msg::RetargetState::RECEIVED, msg::RetargetState::PLANNED,
-                                                      msg::RetargetState::EXECUTING, msg::RetargetState::COMPLETED};
-    EXPECT_EQ(seen, expected) << vehicle;
+    const std::vector<msg::RetargetState> planner = {msg::RetargetState::RECEIVED, msg::RetargetState::PLANNED};
+    const std::vector<msg::RetargetState> executor = {msg::RetargetState::EXECUTING, msg::RetargetState::COMPLETED};
+    EXPECT_EQ(seen[msg::StatusSource::SOURCE_PLANNER], planner) << vehicle << "\n" << ShowHistory(h);
+    EXPECT_EQ(seen[msg::StatusSource::SOURCE_EXECUTOR], executor) << vehicle << "\n" << ShowHistory(h);
   }
   // Closed forms of the one-axis models (Eqs. (27), (30)): A 2 sqrt(2 Psi), B ~ sqrt(Psi).
   EXPECT_NEAR(system.History("sc-a", ids["sc-a"]).schedule->final_time(), 2 * std::sqrt(2 * kPi / 2), 1e-9);
