@@ -286,6 +286,7 @@ Outputs Executor::Recover(double wall_time) {
       // Adopted: followed from its last command; the first sample re-bases the prediction.
       Execution& e = *track.execution;
       e.anchored = false;
+      e.confirmed = true;  // sent before the restart; the plant's report on it may be gone
       e.predicted_time = -std::numeric_limits<double>::infinity();
       e.last_telemetry_wall = wall_time;
       track.newest_seq = std::max(track.newest_seq, e.seq);
@@ -375,7 +376,20 @@ Command Executor::MakeCommand(const std::string& vehicle_id, VehicleTrack& track
   e.predicted_state = schedule.initial_state;
   e.predicted_time = start_sim_time;
   e.anchored = false;
+  e.confirmed = false;
   return c;
+}
+
+void Executor::NoteSent(VehicleTrack& track, std::uint64_t command_id, double made_from, bool is_replan) {
+  track.sent.push_back(SentCommand{command_id, made_from, is_replan});
+  while (track.sent.size() > 16) track.sent.pop_front();
+}
+
+void Executor::MeasureLead(const VehicleTrack& track, std::uint64_t command_id, double plant_sim_time) {
+  if (!(plant_sim_time > 0.0)) return;  // a plant that does not say
+  for (const SentCommand& c : track.sent) {
+    if (c.command_id == command_id) (c.is_replan ? replan_lead_ : start_lead_).Observe(plant_sim_time - c.made_from);
+  }
 }
 
 Outputs Executor::OnPlannerStatus(const PlannerStatus& p, double wall_time) {
@@ -520,6 +534,7 @@ Outputs Executor::Start(VehicleTrack& track, const Schedule& schedule, double wa
   Command command = MakeCommand(id, track, schedule, t0);
   ex.command_made_from = now.sim_time;
   ex.command_is_replan = schedule.plan_start_sim_time >= 0;
+  NoteSent(track, command.command_id, ex.command_made_from, ex.command_is_replan);
   ex.last_pointing_error = core::PointingError(ex.target, now.state);
   JournalExecution(id, track);
   out.commands.push_back(std::move(command));
@@ -557,6 +572,7 @@ Outputs Executor::Continue(VehicleTrack& track, const Schedule& schedule, double
   e.command_made_from = e.replan_made_from;
   e.command_is_replan = true;
   e.from_rest.reset();
+  NoteSent(track, command.command_id, e.command_made_from, true);
   JournalExecution(id, track);
   out.commands.push_back(std::move(command));
   out.statuses.push_back(MakeStatus(id, e, RequestState::kExecuting,
@@ -621,25 +637,24 @@ Outputs Executor::RequestReplan(const std::string& vehicle_id, VehicleTrack& tra
 
 void Executor::OnPlantAcceptance(const std::string& vehicle_id, std::uint64_t command_id, double plant_sim_time) {
   auto it = tracks_.find(vehicle_id);
-  if (it == tracks_.end() || !it->second.execution) return;
+  if (it == tracks_.end()) return;
+  MeasureLead(it->second, command_id, plant_sim_time);
+  if (!it->second.execution) return;
   Execution& e = *it->second.execution;
   if (e.command_id != command_id) return;
-  if (plant_sim_time > 0.0) {
-    (e.command_is_replan ? replan_lead_ : start_lead_).Observe(plant_sim_time - e.command_made_from);
-  }
+  e.confirmed = true;
   e.from_rest.reset();  // it flies: a later refusal is not the first command's
 }
 
 Outputs Executor::OnPlantRefusal(const std::string& vehicle_id, std::uint64_t command_id,
                                  const std::string& reason, double wall_time, bool late, double plant_sim_time) {
   auto it = tracks_.find(vehicle_id);
-  if (it == tracks_.end() || !it->second.execution) return {};
+  if (it == tracks_.end()) return {};
+  if (late) MeasureLead(it->second, command_id, plant_sim_time);
+  if (!it->second.execution) return {};
   VehicleTrack& track = it->second;
   Execution& e = *track.execution;
   if (e.command_id != command_id) return {};
-  if (late && plant_sim_time > 0.0) {
-    (e.command_is_replan ? replan_lead_ : start_lead_).Observe(plant_sim_time - e.command_made_from);
-  }
   // (Both repairs below fly this request on: not when a newer admission of the vehicle is known,
   // which preempts it; then the hold below.)
   const bool newest = e.seq >= track.newest_seq;
@@ -699,8 +714,10 @@ Outputs Executor::OnPlantRefusal(const std::string& vehicle_id, std::uint64_t co
     e.predicted_time = flown.predicted_time;
     e.anchored = flown.anchored;
     e.restoring = true;
+    e.confirmed = true;  // the torques the plant flies (accepted before)
     e.command_is_replan = false;
     e.command_made_from = track.latest->sim_time;
+    NoteSent(track, restore.command_id, e.command_made_from, false);
     out.commands.push_back(restore);
     JournalExecution(vehicle_id, track);
     if (!e.pending_replan) {
@@ -727,6 +744,7 @@ Outputs Executor::OnPlantRefusal(const std::string& vehicle_id, std::uint64_t co
     e.command_id = hold.command_id;
     e.segments.clear();
     e.command_end_time = track.latest ? track.latest->sim_time : 0.0;
+    e.confirmed = false;
     out.commands.push_back(hold);
     JournalExecution(vehicle_id, track);
     if (e.pending_replan) {
@@ -787,6 +805,7 @@ Outputs Executor::FollowTelemetry(const TelemetrySample& sample, double wall_tim
   const double rate_drift = std::max(std::abs(diff(1)), std::abs(diff(3)));
 
   if (sample.sim_time < e.command_end_time) {
+    if (!e.confirmed) return {};  // the plant has not taken this command (yet): no drift from it
     if (angle_drift > options_.drift_angle_tolerance_rad || rate_drift > options_.drift_rate_tolerance) {
       return RequestReplan(sample.vehicle_id, track,
                            "drift from prediction at sim time " + Fmt(sample.sim_time) + ": angle " +

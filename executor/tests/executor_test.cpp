@@ -43,6 +43,13 @@ struct FakePlant {
   }
 };
 
+// The plant takes the command and says so (COMMAND_ACCEPTED with its simulation time), as the
+// real plant does: only a confirmed command's prediction is checked for drift.
+void Fly(Executor& ex, FakePlant& plant, const Command& c) {
+  plant.Apply(c);
+  ex.OnPlantAcceptance(c.vehicle_id, c.command_id, plant.t);
+}
+
 PlannerStatus Planner(std::uint64_t request_id, lifecycle::State state, std::uint64_t seq = 0,
                       std::string reason = "", std::uint64_t superseded_by = 0) {
   PlannerStatus p;
@@ -74,7 +81,7 @@ TEST(Executor, NominalScheduleCompletesWithAchievedTimeAndTinyError) {
   EXPECT_NEAR(out.commands[0].segments.front().start_time, 0.01 + 0.05, 1e-15);  // anchored: now + lead
   ASSERT_EQ(out.statuses.size(), 1u);
   EXPECT_EQ(out.statuses[0].state, RequestState::kExecuting);
-  plant.Apply(out.commands[0]);
+  Fly(ex, plant, out.commands[0]);
   std::optional<StatusUpdate> final_status;
   for (int i = 0; i < 500 && !final_status; ++i) {
     wall += 0.01;
@@ -107,7 +114,7 @@ TEST(Executor, ModelMismatchTriggersBoundedReplansThenAborts) {
   double wall = 0.0;
   ex.OnTelemetry(plant.Step(0.01), wall);
   Outputs out = ex.OnSchedule(BangBangA(1, kPi / 2), wall);
-  plant.Apply(out.commands.at(0));
+  Fly(ex, plant, out.commands.at(0));
   std::vector<ReplanRequest> replans;
   for (int i = 0; i < 300 && replans.empty(); ++i) {
     wall += 0.01;
@@ -141,7 +148,7 @@ TEST(Executor, ReplanFromMeasuredStateIsExecutedAtItsStartTime) {
   plant.vehicle.mass.I3 *= 1.05;
   double wall = 0.0;
   ex.OnTelemetry(plant.Step(0.01), wall);
-  plant.Apply(ex.OnSchedule(BangBangA(1, kPi / 2), wall).commands.at(0));
+  Fly(ex, plant, ex.OnSchedule(BangBangA(1, kPi / 2), wall).commands.at(0));
   std::vector<ReplanRequest> replans;
   while (replans.empty() && plant.t < 5) replans = ex.OnTelemetry(plant.Step(0.01), wall += 0.01).replans;
   ASSERT_FALSE(replans.empty());
@@ -177,7 +184,7 @@ TEST(Executor, FailedReplansAreRetriedWithinTheBudget) {
   plant.vehicle.mass.I3 *= 1.05;
   double wall = 0.0;
   ex.OnTelemetry(plant.Step(0.01), wall);
-  plant.Apply(ex.OnSchedule(BangBangA(1, kPi / 2), wall).commands.at(0));
+  Fly(ex, plant, ex.OnSchedule(BangBangA(1, kPi / 2), wall).commands.at(0));
   std::vector<ReplanRequest> replans;
   while (replans.empty() && plant.t < 5) replans = ex.OnTelemetry(plant.Step(0.01), wall += 0.01).replans;
   ASSERT_EQ(replans.size(), 1u);
@@ -239,7 +246,7 @@ TEST(Executor, ASilenceWhileThePlantIsOnTheBusIsWaitedOutUpToTheLongerLimit) {
   FakePlant plant;
   ex.OnTelemetry(plant.Step(0.01), 0.0);
   const Outputs started = ex.OnSchedule(BangBangA(1, 1.0), 0.0);
-  plant.Apply(started.commands.at(0));
+  Fly(ex, plant, started.commands.at(0));
   ex.OnTelemetry(plant.Step(0.01), 0.01);
   EXPECT_TRUE(ex.Tick(0.3).statuses.empty());  // 0.29 s silent, the plant on the bus
   for (int i = 0; i < 30; ++i) plant.Step(0.01);  // samples lost on the way
@@ -259,6 +266,21 @@ TEST(Executor, ASilenceWhileThePlantIsOnTheBusIsWaitedOutUpToTheLongerLimit) {
   const Outputs at_once = gone.Tick(0.04);
   ASSERT_EQ(at_once.statuses.size(), 1u);
   EXPECT_NE(at_once.statuses[0].reason.find("no plant on the bus"), std::string::npos) << at_once.statuses[0].reason;
+}
+
+// A command on its way (or refused as late) has not moved the vehicle: a vehicle still at rest
+// past the command's start is not a drift from it until the plant has accepted the command.
+TEST(Executor, OnlyACommandThePlantAcceptedIsCheckedForDrift) {
+  Executor ex({{"sc-a", ModelA()}}, Options());
+  FakePlant plant;  // never applies the command
+  ex.OnTelemetry(plant.Step(0.01), 0.0);
+  const Command sent = ex.OnSchedule(BangBangA(1, 1.0), 0.0).commands.at(0);
+  double wall = 0.0;
+  for (int i = 0; i < 20; ++i) EXPECT_TRUE(ex.OnTelemetry(plant.Step(0.01), wall += 0.01).replans.empty());
+  ex.OnPlantAcceptance("sc-a", sent.command_id, plant.t);  // accepted, but the vehicle did not move
+  std::vector<ReplanRequest> replans;
+  for (int i = 0; i < 20 && replans.empty(); ++i) replans = ex.OnTelemetry(plant.Step(0.01), wall += 0.01).replans;
+  EXPECT_EQ(replans.size(), 1u) << "a confirmed command's drift must be seen";
 }
 
 TEST(Executor, LeadEstimatorTakesTheLargestRecentUseTimesTheFactorWithinItsBounds) {
@@ -338,7 +360,7 @@ TEST(Executor, AVehicleAbortedMidManoeuvreEndsAtRestOnTheTarget) {
   ex.OnTelemetry(plant.Step(0.01), 0.0);
   const Outputs started = ex.OnSchedule(BangBangA(4, 1.0), 0.0);
   ASSERT_EQ(started.commands.size(), 1u);
-  plant.Apply(started.commands[0]);
+  Fly(ex, plant, started.commands[0]);
   for (int i = 0; i < 50; ++i) ex.OnTelemetry(plant.Step(0.01), 0.01);  // half a time unit in
   const Outputs aborted = ex.Tick(1.0);  // then telemetry is lost
   ASSERT_EQ(aborted.statuses.size(), 1u);
@@ -387,7 +409,7 @@ TEST(Executor, ALateReplanCommandLeavesTheVehicleOnItsPlanAndIsReplannedNotAbort
   double wall = 0.0;
   ex.OnTelemetry(plant.Step(0.01), wall);
   const Command first = ex.OnSchedule(BangBangA(1, kPi / 2), wall).commands.at(0);
-  plant.Apply(first);
+  Fly(ex, plant, first);
   std::vector<ReplanRequest> replans;
   while (replans.empty() && plant.t < 5) replans = ex.OnTelemetry(plant.Step(0.01), wall += 0.01).replans;
   ASSERT_FALSE(replans.empty());
@@ -444,7 +466,7 @@ TEST(Executor, NewRequestPreemptsTheRunningOne) {
   ex.OnTelemetry(plant.Step(0.01), 0.0);
   Schedule first = BangBangA(1, 1.0);
   first.admission_seq = 1;
-  plant.Apply(ex.OnSchedule(first, 0.0).commands.at(0));
+  Fly(ex, plant, ex.OnSchedule(first, 0.0).commands.at(0));
   for (int i = 0; i < 50; ++i) ex.OnTelemetry(plant.Step(0.01), 0.01 * i);
   // The planner's acceptance of an older (or the same) admission changes nothing ...
   EXPECT_TRUE(ex.OnPlannerStatus(Planner(1, lifecycle::State::kReceived, 1), 0.5).statuses.empty());
@@ -519,7 +541,7 @@ TEST(Executor, RestartAdoptsTheManoeuvreInFlightAndRemembersFinishedRequests) {
     ex.OnTelemetry(plant.Step(0.01), 0.0);
     Schedule done = BangBangA(1, 0.2);
     done.admission_seq = 1;
-    plant.Apply(ex.OnSchedule(done, 0.0).commands.at(0));
+    Fly(ex, plant, ex.OnSchedule(done, 0.0).commands.at(0));
     double wall = 0.0;
     Outputs out;
     while (out.statuses.empty() && plant.t < 5) out = ex.OnTelemetry(plant.Step(0.01), wall += 0.01);
@@ -529,7 +551,7 @@ TEST(Executor, RestartAdoptsTheManoeuvreInFlightAndRemembersFinishedRequests) {
     flying.initial_state = plant.x;
     flying.target = core::Target{plant.x(0) + kPi / 2, 100.0};
     command = ex.OnSchedule(flying, wall).commands.at(0);
-    plant.Apply(command);
+    Fly(ex, plant, command);
     for (int i = 0; i < 30; ++i) ex.OnTelemetry(plant.Step(0.01), wall += 0.01);
     journal.Crash();  // SIGKILL: what was synced survives
   }

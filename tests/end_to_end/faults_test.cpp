@@ -50,6 +50,37 @@ TEST(EndToEnd, SimulatorKilledMidManoeuvreAbortsOnTheTelemetryWatchdog) {
   EXPECT_TRUE(system.planner().IsRunning());
 }
 
+// Commands take longer to reach the plant than the shipped leads (fault injection: the plant
+// holds each command 0.4 s, as a slow link would; lead_time 0.2, planning_lead_time 0.3). The
+// first command of a plan from rest arrives after its start and is refused as late; the
+// executor measured how late (the plant's simulation time on receipt) and sends the same plan
+// again with 1.5x that lead: the manoeuvre then flies on its minimum time. The next request
+// starts with the measured lead at once. (Before issue 10's adaptive timing: a hold and a re-plan
+// with the fixed 0.3 lead, late again, until the re-plan limit aborted the request.)
+TEST(EndToEnd, CommandsSlowerThanTheLeadAreSentAgainWithTheMeasuredLead) {
+  System system(RETARGET_TEST_NAME, nullptr, {}, {{"RETARGET_FAULT_COMMAND_DELAY_S", "0.4"}});
+  const std::uint64_t first = system.Send("sc-c", 90.0);
+  const auto first_final = system.WaitFinal("sc-c", first, std::chrono::seconds(30));
+  ASSERT_TRUE(first_final) << system.Describe();
+  EXPECT_EQ(first_final->state(), msg::RetargetState::COMPLETED) << Show(first_final) << "\n"
+                                                                 << ShowHistory(system.History("sc-c", first));
+  EXPECT_EQ(first_final->replan_count(), 1u) << ShowHistory(system.History("sc-c", first));
+  bool sent_again = false;
+  for (const auto& s : system.History("sc-c", first).statuses) {
+    sent_again = sent_again || s.reason().to_string().find("sent again") != std::string::npos;
+  }
+  EXPECT_TRUE(sent_again) << ShowHistory(system.History("sc-c", first));
+  // Flown on the minimum time once started: completion seen at the first sample after t_f.
+  EXPECT_LE(first_final->achieved_time(), first_final->planned_time() + 0.05 + 1e-9) << Show(first_final);
+  EXPECT_LE(std::abs(first_final->pointing_error_rad()), 1e-6) << Show(first_final);
+  const std::uint64_t second = system.Send("sc-d", 60.0);
+  const auto second_final = system.WaitFinal("sc-d", second, std::chrono::seconds(30));
+  ASSERT_TRUE(second_final) << system.Describe();
+  EXPECT_EQ(second_final->state(), msg::RetargetState::COMPLETED) << Show(second_final);
+  EXPECT_EQ(second_final->replan_count(), 0u) << ShowHistory(system.History("sc-d", second));
+  EXPECT_LE(second_final->achieved_time(), second_final->planned_time() + 0.05 + 1e-9) << Show(second_final);
+}
+
 TEST(EndToEnd, PlannerRestartedWithARequestPendingStillAnswersIt) {
   System system(RETARGET_TEST_NAME);
   // A first request proves the system works, then the planner goes down.

@@ -51,10 +51,12 @@ struct RequestHistory {
 class System {
  public:
   /// `edit` may change the copied config folder before the processes start.
-  /// `planner_environment`: variables for the first planner process (fault injection).
+  /// `planner_environment`, `plant_environment`: variables for the first planner and the
+  /// plant process (fault injection).
   explicit System(const std::string& test_name,
                   const std::function<void(const std::string& config_dir)>& edit = nullptr,
-                  std::vector<std::pair<std::string, std::string>> planner_environment = {})
+                  std::vector<std::pair<std::string, std::string>> planner_environment = {},
+                  std::vector<std::pair<std::string, std::string>> plant_environment = {})
       : domain_(test::UniqueDomainId(test_name)),
         config_dir_(test::MakeTempDir("retarget-e2e-config")),
         state_dir_(test::MakeTempDir("retarget-e2e-state")) {
@@ -97,7 +99,7 @@ class System {
       all_commands_.push_back(c);
     };
     commands_seen_ = std::make_unique<dds::Reader<msg::TorqueCommand>>(*participant_, co);
-    StartPlant();
+    plant_ = Start("plant_sim", RETARGET_PROCESS_PLANT_SIM, std::move(plant_environment));
     StartPlanner(std::move(planner_environment));
     executor_ = Start("executor", RETARGET_PROCESS_EXECUTOR);
     EXPECT_TRUE(requests_->WaitForReaders(1, std::chrono::seconds(10)));  // the planner

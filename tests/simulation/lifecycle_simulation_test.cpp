@@ -222,6 +222,8 @@ struct StatusBody {
   State state = State::kReceived;
   bool refused = false;  // plant: COMMAND_REFUSED
   bool late = false;     // plant: refused as start_in_past (REFUSAL_START_IN_PAST)
+  bool accepted = false; // plant: COMMAND_ACCEPTED
+  double sim_time = 0.0; // plant: its simulation time when it handled the command
   std::string reason;
 };
 
@@ -1226,9 +1228,14 @@ bool Simulation::ProcessExecutorBatch(double wall) {
       if (!Guarded(kExecutor, [&] { out = ex.OnPlannerStatus(p, wall); })) return false;
     } else if (b.source == Source::kPlant && b.command_id != 0 && b.refused) {
       executor_call_ = "OnPlantRefusal(command " + std::to_string(b.command_id) + ")";
-      if (!Guarded(kExecutor, [&] { out = ex.OnPlantRefusal(s->vehicle, b.command_id, b.reason, wall, b.late); })) {
+      if (!Guarded(kExecutor,
+                   [&] { out = ex.OnPlantRefusal(s->vehicle, b.command_id, b.reason, wall, b.late, b.sim_time); })) {
         return false;
       }
+    } else if (b.source == Source::kPlant && b.command_id != 0 && b.accepted) {
+      executor_call_ = "OnPlantAcceptance(command " + std::to_string(b.command_id) + ")";
+      if (!Guarded(kExecutor, [&] { ex.OnPlantAcceptance(s->vehicle, b.command_id, b.sim_time); })) return false;
+      continue;
     } else {
       continue;
     }
@@ -1312,6 +1319,16 @@ void Simulation::PlantCommand(const Message& m) {
     v->segments = c.hold ? std::vector<core::TorqueSegment>{} : c.segments;
     Trace("plant     %s applies command %" PRIu64 " (request %" PRIu64 "%s)", v->id.c_str(), c.command_id, c.request_id,
           c.hold ? ", hold" : "");
+    Message s;
+    s.vehicle = v->id;
+    s.status.source = Source::kPlant;
+    s.status.request_id = c.request_id;
+    s.status.command_id = c.command_id;
+    s.status.accepted = true;
+    s.status.sim_time = v->t;
+    s.status.state = State::kExecuting;  // unused: accepted
+    s.status.reason = "command " + std::to_string(c.command_id) + " accepted";
+    Write(plant_.status_writer, std::move(s));
     return;
   }
   ++result_.stats.refusals;
@@ -1322,6 +1339,7 @@ void Simulation::PlantCommand(const Message& m) {
   s.status.command_id = c.command_id;
   s.status.refused = true;
   s.status.late = late;
+  s.status.sim_time = v->t;
   s.status.state = State::kAborted;  // unused: refused
   s.status.reason = "command " + std::to_string(c.command_id) + " refused: " + refusal;
   Write(plant_.status_writer, std::move(s));

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <sstream>
 #include <stdexcept>
 
@@ -144,6 +145,24 @@ PlantSimNode::PlantSimNode(dds::Participant& participant, const config::Fleet& f
   telemetry_.reserve(plant_.size());
   for (std::size_t i = 0; i < plant_.size(); ++i) telemetry_.emplace_back(participant, telemetry_options);
   publisher_ = std::thread([this] { PublishLoop(); });
+  if (const char* delay = std::getenv("RETARGET_FAULT_COMMAND_DELAY_S"); delay && *delay) {
+    fault_command_delay_s_ = std::max(0.0, std::strtod(delay, nullptr));
+    log::Warn("fault injection: every command is held {:g} s before it is handled", fault_command_delay_s_);
+  }
+}
+
+void PlantSimNode::Receive(const msg::TorqueCommand& command, double sim_now) {
+  if (fault_command_delay_s_ <= 0.0) return ApplyCommand(command, sim_now);
+  delayed_commands_.emplace_back(Clock::now() + std::chrono::duration_cast<Clock::duration>(Seconds(fault_command_delay_s_)),
+                                 command);
+}
+
+void PlantSimNode::ApplyDueCommands(double sim_now) {
+  while (!delayed_commands_.empty() && delayed_commands_.front().first <= Clock::now()) {
+    const msg::TorqueCommand command = delayed_commands_.front().second;
+    delayed_commands_.pop_front();
+    ApplyCommand(command, sim_now);
+  }
 }
 
 PlantSimNode::~PlantSimNode() {
@@ -260,12 +279,19 @@ void PlantSimNode::Run(const std::function<bool()>& keep_running) {
       for (Clock::time_point now = Clock::now(); now < due; now = Clock::now()) {
         if (!keep_running()) return;
         TakeCommands(sim_time_.load(), /*take_valid=*/false);
-        const auto wait = std::min<Clock::duration>(due - now, kMaxWait);
+        // The simulation time a wall instant stands for, within the current step.
+        auto sim_at = [&] {
+          return std::clamp(Seconds(Clock::now() - wall_start).count() * rtf, sim_time_.load(), next_time);
+        };
+        ApplyDueCommands(sim_at());
+        auto wait = std::min<Clock::duration>(due - now, kMaxWait);
+        if (!delayed_commands_.empty()) {
+          wait = std::max<Clock::duration>(Clock::duration::zero(),
+                                           std::min<Clock::duration>(wait, delayed_commands_.front().first - now));
+        }
         if (std::optional<msg::TorqueCommand> c = commands_.WaitFor(wait)) {
-          // The simulation time this wall instant stands for, within the current step.
-          const double elapsed = Seconds(Clock::now() - wall_start).count() * rtf;
           const Clock::time_point start = Clock::now();
-          ApplyCommand(*c, std::clamp(elapsed, sim_time_.load(), next_time));
+          Receive(*c, sim_at());
           commands_ns_ += Nanoseconds(Clock::now() - start);
         }
       }
@@ -309,8 +335,9 @@ double PlantSimNode::Step() {
 void PlantSimNode::TakeCommands(double sim_now, bool take_valid) {
   const Clock::time_point start = Clock::now();
   RefuseInvalidCommands();
+  ApplyDueCommands(sim_now);
   if (take_valid) {
-    for (const msg::TorqueCommand& c : commands_.TakeAll()) ApplyCommand(c, sim_now);
+    for (const msg::TorqueCommand& c : commands_.TakeAll()) Receive(c, sim_now);
   }
   commands_ns_ += Nanoseconds(Clock::now() - start);
 }

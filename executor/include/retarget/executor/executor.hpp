@@ -301,6 +301,16 @@ class Executor {
     };
     std::optional<Flown> replaced;
     bool restoring = false;              // the latest command repeats the torques the plant flies
+    // The plant accepted the latest command: only then is a stray from its prediction a drift
+    // (a command on its way, or one refused as late, has not moved the vehicle).
+    bool confirmed = false;
+  };
+  // Recent commands' timing, for the lead they used whenever the plant reports on them (a
+  // report may come after the next command was sent).
+  struct SentCommand {
+    std::uint64_t command_id = 0;
+    double made_from = 0.0;   // sim time of the telemetry it was made from
+    bool is_replan = false;   // its start was set by the planner
   };
   struct VehicleTrack {
     core::Vehicle vehicle;
@@ -313,7 +323,11 @@ class Executor {
     std::map<std::uint64_t, StatusUpdate> finished;  // final state of each finished request
     std::deque<std::uint64_t> finished_order;        // oldest first, bounded
     std::map<std::uint64_t, std::pair<std::uint64_t, double>> awaiting_schedule;  // id -> (seq, since)
+    std::deque<SentCommand> sent;  // the last few commands, newest last
   };
+  // Notes a command's timing (bounded per vehicle) and measures the lead a reported one used.
+  void NoteSent(VehicleTrack& track, std::uint64_t command_id, double made_from, bool is_replan);
+  void MeasureLead(const VehicleTrack& track, std::uint64_t command_id, double plant_sim_time);
 
   Outputs Start(VehicleTrack& track, const Schedule& schedule, double wall_time);
   Outputs FollowTelemetry(const TelemetrySample& sample, double wall_time);

@@ -30,6 +30,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <mutex>
 #include <string>
@@ -129,6 +130,11 @@ class PlantSimNode {
 
  private:
   void ApplyCommand(const msg::TorqueCommand& command, double sim_now);
+  // A command taken from the reader: applied now, or (fault injection, tests only:
+  // RETARGET_FAULT_COMMAND_DELAY_S) held that many wall seconds first, as a slow link would.
+  void Receive(const msg::TorqueCommand& command, double sim_now);
+  // Applies the held commands whose time has come, at sim_now.
+  void ApplyDueCommands(double sim_now);
   // Answers the invalid commands and (take_valid) applies every queued command at sim_now; timed.
   void TakeCommands(double sim_now, bool take_valid = true);
   // Share of the latest step spent integrating, percent (for the behind-real-time report).
@@ -142,6 +148,8 @@ class PlantSimNode {
                      double sim_time = 0.0);
 
   sim::PlantSimSettings settings_;
+  double fault_command_delay_s_ = 0.0;  // RETARGET_FAULT_COMMAND_DELAY_S (tests only)
+  std::deque<std::pair<std::chrono::steady_clock::time_point, msg::TorqueCommand>> delayed_commands_;
   sim::PlantSimulation plant_;
   std::uint64_t sample_index_ = 0;
   std::atomic<double> sim_time_{0.0};
