@@ -403,6 +403,17 @@ std::optional<Publication> PlannerService::AdmitOne(const Request& request) {
        << ", from " << (request.from_current_state ? "the current state" : "rest");
   if (replan) what << " (re-plan of request " << request.replaces_request_id << ")";
   what << "; admission " << stored.seq << " of " << request.vehicle_id;
+  // Back-pressure, said rather than timed out: the solves ahead of this one (queued earlier
+  // for other vehicles, or running), which the worker threads take oldest first.
+  std::size_t ahead = 0;
+  for (const auto& [other_vehicle, other] : queues_) {
+    if (other_vehicle == request.vehicle_id) {
+      ahead += other.solving ? 1 : 0;
+      continue;
+    }
+    ahead += (other.solving ? 1 : 0) + (other.pending && other.pending_order < q.pending_order ? 1 : 0);
+  }
+  if (ahead > 0) what << "; queued behind " << ahead << (ahead == 1 ? " solve" : " solves");
   // The closure of a superseded queued request goes out with this acknowledgement.
   pending_closures_.insert(pending_closures_.end(), closed.begin(), closed.end());
   return Status(request, stored.seq, State::kReceived, what.str());

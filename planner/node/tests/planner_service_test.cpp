@@ -64,6 +64,22 @@ TEST_F(PlannerServiceTest, BadRequestsAreRejectedWithReasons) {
   EXPECT_EQ(ok[0].admission_seq, 1u);
 }
 
+// Back-pressure is said, not timed out: each acknowledgement names the solves ahead of it.
+TEST_F(PlannerServiceTest, AcknowledgementSaysHowManySolvesAreAhead) {
+  const auto first = service.Admit({Make("sc-a", 1, 1.0), Make("sc-b", 2, 1.0), Make("sc-c", 3, 1.0)});
+  ASSERT_EQ(first.size(), 3u);
+  EXPECT_EQ(first[0].reason.find("queued behind"), std::string::npos) << first[0].reason;
+  EXPECT_NE(first[1].reason.find("; queued behind 1 solve"), std::string::npos) << first[1].reason;
+  EXPECT_NE(first[2].reason.find("; queued behind 2 solves"), std::string::npos) << first[2].reason;
+  const std::optional<Job> job = service.TakeJob();  // sc-a's, the oldest
+  ASSERT_TRUE(job);
+  EXPECT_EQ(job->request.vehicle_id, "sc-a");
+  // sc-a solving, sc-b and sc-c queued: a fourth vehicle is behind three.
+  const auto fourth = service.Admit({Make("sc-d", 4, 1.0)});
+  ASSERT_EQ(fourth.size(), 1u);
+  EXPECT_NE(fourth[0].reason.find("; queued behind 3 solves"), std::string::npos) << fourth[0].reason;
+}
+
 TEST_F(PlannerServiceTest, DuplicateIdsRepeatTheAnswerOrAreRejected) {
   const Request r = Make("sc-a", 10, kPi / 2);
   ASSERT_EQ(AdmitOne(service, r).at(0).state, State::kReceived);
