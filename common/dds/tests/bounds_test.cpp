@@ -149,6 +149,13 @@ TEST(Bounds, CommandProblemsCarryThePlantsRefusalKind) {
   c.segments({Segment(0, 1, 1, 0)});
   c.target_distance(0.5);
   EXPECT_EQ(CommandProblem(c).first, R::REFUSAL_BAD_TARGET);
+  // A hold needs no target: the plant takes any hold, as this check does (the command fuzzer
+  // found the two disagreeing: crash-hold-bad-target in its corpus).
+  c.hold(true);
+  c.segments({});
+  EXPECT_EQ(CommandProblem(c).first, R::REFUSAL_NONE) << CommandProblem(c).second;
+  c.hold(false);
+  c.segments({Segment(0, 1, 1, 0)});
   c.target_distance(10);
   c.vehicle_id("sc\x01c");
   EXPECT_EQ(CommandProblem(c).first, R::REFUSAL_BAD_VEHICLE_ID);

@@ -254,7 +254,11 @@ inline std::pair<msg::CommandRefusal, std::string> CommandProblem(const msg::Tor
   if (auto p = detail::VehicleIdProblemOf(detail::TextOf(c.vehicle_id())); !p.empty()) return {R::REFUSAL_BAD_VEHICLE_ID, p};
   if (auto p = detail::SegmentsProblem(c.segments()); !p.second.empty()) return p;
   if (!c.hold() && c.segments().empty()) return {R::REFUSAL_NO_SEGMENTS, "neither segments nor hold"};
-  if (auto p = detail::TargetProblem(c.target_angle_rad(), c.target_distance()); !p.empty()) return {R::REFUSAL_BAD_TARGET, p};
+  // A hold needs no target: the plant takes any hold (stopping the torque is always allowed) and
+  // keeps the target it had when the hold's is not valid (PlantSimulation::HandleCommand).
+  if (auto p = detail::TargetProblem(c.target_angle_rad(), c.target_distance()); !p.empty() && !c.hold()) {
+    return {R::REFUSAL_BAD_TARGET, p};
+  }
   return {R::REFUSAL_NONE, ""};
 }
 
