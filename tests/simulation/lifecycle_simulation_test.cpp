@@ -1315,33 +1315,27 @@ void Simulation::PlantCommand(const Message& m) {
                 ", the simulation time is " + std::to_string(v->t);
     }
   }
-  if (refusal.empty()) {
-    v->segments = c.hold ? std::vector<core::TorqueSegment>{} : c.segments;
-    Trace("plant     %s applies command %" PRIu64 " (request %" PRIu64 "%s)", v->id.c_str(), c.command_id, c.request_id,
-          c.hold ? ", hold" : "");
-    Message s;
-    s.vehicle = v->id;
-    s.status.source = Source::kPlant;
-    s.status.request_id = c.request_id;
-    s.status.command_id = c.command_id;
-    s.status.accepted = true;
-    s.status.sim_time = v->t;
-    s.status.state = State::kExecuting;  // unused: accepted
-    s.status.reason = "command " + std::to_string(c.command_id) + " accepted";
-    Write(plant_.status_writer, std::move(s));
-    return;
-  }
-  ++result_.stats.refusals;
+  // The plant's report on the command: accepted or refused, with its simulation time.
   Message s;
   s.vehicle = v->id;
   s.status.source = Source::kPlant;
   s.status.request_id = c.request_id;
   s.status.command_id = c.command_id;
-  s.status.refused = true;
-  s.status.late = late;
   s.status.sim_time = v->t;
-  s.status.state = State::kAborted;  // unused: refused
-  s.status.reason = "command " + std::to_string(c.command_id) + " refused: " + refusal;
+  if (refusal.empty()) {
+    v->segments = c.hold ? std::vector<core::TorqueSegment>{} : c.segments;
+    Trace("plant     %s applies command %" PRIu64 " (request %" PRIu64 "%s)", v->id.c_str(), c.command_id, c.request_id,
+          c.hold ? ", hold" : "");
+    s.status.accepted = true;
+    s.status.state = State::kExecuting;  // unused: accepted
+    s.status.reason = "command " + std::to_string(c.command_id) + " accepted";
+  } else {
+    ++result_.stats.refusals;
+    s.status.refused = true;
+    s.status.late = late;
+    s.status.state = State::kAborted;  // unused: refused
+    s.status.reason = "command " + std::to_string(c.command_id) + " refused: " + refusal;
+  }
   Write(plant_.status_writer, std::move(s));
 }
 
