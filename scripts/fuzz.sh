@@ -4,7 +4,10 @@
 # corpus (tests/fuzz/corpus/<harness>, not modified: new inputs go to a working copy).
 #
 #   bash scripts/fuzz.sh [SECONDS_PER_HARNESS] [HARNESS...]     default 60 s, every harness
-#   bash scripts/fuzz.sh 5                                      the short run CI does
+#   FUZZ_RUNS=2000 bash scripts/fuzz.sh                        a fixed number of inputs per
+#                                                               harness from a fixed seed
+#                                                               (FUZZ_SEED, default 1): the same
+#                                                               inputs every run (what CI does)
 #
 # Prints, per harness, the executions, coverage (libFuzzer's cov: edges, ft: features) and
 # the crashes; exit status 1 when any harness crashed. A crash input is left in
@@ -43,14 +46,22 @@ for h in "${harnesses[@]}"; do
   rm -f "$work"/crash-* "$work"/leak-* "$work"/timeout-* "$work"/oom-*  # those of an earlier run
   cp -n "$here/tests/fuzz/corpus/$h/"* "$work/corpus/" 2>/dev/null || true
   log="$work/fuzz.log"
-  echo "== fuzz $h for ${seconds} s =="
+  if [ -n "${FUZZ_RUNS:-}" ]; then
+    budget=(-runs="$FUZZ_RUNS" -seed="${FUZZ_SEED:-1}")
+    what="$FUZZ_RUNS inputs from seed ${FUZZ_SEED:-1}"
+  else
+    budget=(-max_total_time="$seconds")
+    what="${seconds} s"
+  fi
+  echo "== fuzz $h for $what =="
   rc=0
-  "$build_dir/tests/fuzz/retarget_fuzz_$h" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=4096 \
+  start=$(date +%s)
+  "$build_dir/tests/fuzz/retarget_fuzz_$h" "${budget[@]}" -timeout=10 -rss_limit_mb=4096 \
     -max_len=8192 -print_final_stats=1 -artifact_prefix="$work/" "$work/corpus" >"$log" 2>&1 || rc=$?
   execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || true)
   cov=$(grep -Eo 'cov: [0-9]+ ft: [0-9]+' "$log" | tail -1 || true)
   crashes=$(ls "$work" | grep -cE '^(crash|leak|timeout|oom)-' || true)
-  line="$h: ${execs:-?} executions in ${seconds} s, ${cov:-no coverage line}, corpus $(ls "$work/corpus" | wc -l) inputs, $crashes crash/leak/timeout inputs"
+  line="$h: ${execs:-?} executions in $(( $(date +%s) - start )) s, ${cov:-no coverage line}, corpus $(ls "$work/corpus" | wc -l) inputs, $crashes crash/leak/timeout inputs"
   summary+=("$line")
   if [ "$rc" -ne 0 ] || [ "$crashes" -ne 0 ]; then
     status=1

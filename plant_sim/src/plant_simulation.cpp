@@ -62,6 +62,9 @@ CommandOutcome PlantSimulation::HandleCommand(const Command& command, double tim
   if (command.hold) {
     slot.simulator.Hold(command.command_id);
     outcome.reason = "hold: zero torque from t = " + std::to_string(slot.simulator.time());
+    if (!command.segments.empty()) {
+      outcome.reason += " (its " + std::to_string(command.segments.size()) + " segments ignored: a hold stops the torque)";
+    }
   } else {
     outcome = slot.simulator.ApplyCommand(command.command_id, command.segments);
     if (!outcome.accepted()) return outcome;

@@ -139,6 +139,22 @@ TEST(PlantSimulationTest, HoldKeepsThePreviousTargetWhenItCarriesNone) {
   EXPECT_EQ(s.applied_u, core::Control::Zero());
 }
 
+TEST(PlantSimulationTest, HoldIgnoresTheSegmentsItCarriesAndSaysSo) {
+  PlantSimulation plant = PaperFleet();
+  ASSERT_TRUE(plant.HandleCommand(SlewA(0.0), 0.0).accepted());
+  plant.AdvanceTo(0.5);
+  Command hold;
+  hold.vehicle_id = "sc-a";
+  hold.command_id = 13;
+  hold.hold = true;
+  hold.segments = {Segment{0.6, 0.9, 1.0, 0.0}, Segment{0.7, 1.2, 3.0, 0.0}};  // overlapping, beyond the limit
+  const CommandOutcome outcome = plant.HandleCommand(hold, 0.5);
+  EXPECT_TRUE(outcome.accepted()) << outcome.reason;
+  EXPECT_THAT(outcome.reason, HasSubstr("2 segments ignored"));
+  plant.AdvanceTo(1.0);
+  EXPECT_EQ(plant.Sample(0).applied_u, core::Control::Zero());
+}
+
 TEST(PlantSimulationTest, IntegrationFailureFaultsOnlyThatVehicle) {
   IntegratorOptions o;
   o.max_steps_per_advance = 20;

@@ -105,6 +105,11 @@ int main(int argc, char** argv) {
     c.hold(true);
     c.segments({});
     Write("command", "hold", c);
+    // A hold stops the torque whatever it carries: its segments are not checked (here
+    // overlapping), by the reader as by the plant (a CI fuzz finding had the two disagree).
+    c.segments({Segment(0.2, 0.5, 1, -1), Segment(0.4, 0.8, 2, 1)});
+    Write("command", "hold-with-overlapping-segments", c);
+    c.segments({});
     c.hold(false);
     c.vehicle_id("sc-a");
     c.segments({Segment(0.0, 0.03, 1, 0)});

@@ -154,6 +154,10 @@ TEST(Bounds, CommandProblemsCarryThePlantsRefusalKind) {
   c.hold(true);
   c.segments({});
   EXPECT_EQ(CommandProblem(c).first, R::REFUSAL_NONE) << CommandProblem(c).second;
+  // Nor are its segments checked: the plant ignores them (the fuzzer found a hold with
+  // overlapping segments refused here and taken by the plant).
+  c.segments({Segment(0, 1, 1, 0), Segment(0.5, 2, 3, 0)});
+  EXPECT_EQ(CommandProblem(c).first, R::REFUSAL_NONE) << CommandProblem(c).second;
   c.hold(false);
   c.segments({Segment(0, 1, 1, 0)});
   c.target_distance(10);

@@ -252,11 +252,15 @@ inline std::string SampleProblem(const msg::TorqueSchedule& s) {
 inline std::pair<msg::CommandRefusal, std::string> CommandProblem(const msg::TorqueCommand& c) {
   using R = msg::CommandRefusal;
   if (auto p = detail::VehicleIdProblemOf(detail::TextOf(c.vehicle_id())); !p.empty()) return {R::REFUSAL_BAD_VEHICLE_ID, p};
+  // A hold stops the torque whatever else it carries: the plant ignores its segments (and says
+  // so in its acceptance), so they are not checked here either (the command fuzzer holds the
+  // reader and the plant to the same answer).
+  if (c.hold()) return {R::REFUSAL_NONE, ""};
   if (auto p = detail::SegmentsProblem(c.segments()); !p.second.empty()) return p;
-  if (!c.hold() && c.segments().empty()) return {R::REFUSAL_NO_SEGMENTS, "neither segments nor hold"};
-  // A hold needs no target: the plant takes any hold (stopping the torque is always allowed) and
-  // keeps the target it had when the hold's is not valid (PlantSimulation::HandleCommand).
-  if (auto p = detail::TargetProblem(c.target_angle_rad(), c.target_distance()); !p.empty() && !c.hold()) {
+  if (c.segments().empty()) return {R::REFUSAL_NO_SEGMENTS, "neither segments nor hold"};
+  // A hold needs no target either: the plant keeps the target it had when the hold's is not
+  // valid (PlantSimulation::HandleCommand).
+  if (auto p = detail::TargetProblem(c.target_angle_rad(), c.target_distance()); !p.empty()) {
     return {R::REFUSAL_BAD_TARGET, p};
   }
   return {R::REFUSAL_NONE, ""};
