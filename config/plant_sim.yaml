@@ -14,6 +14,9 @@ telemetry:
   # factor 1 that is a 50 ms period: the executor's telemetry_timeout_s (0.125 s, 2.5 periods)
   # and the end-to-end fault test assume it.
   rate_hz: 20
+  # Vehicles per telemetry batch: one DDS sample per group of this many vehicles and instant
+  # (one write instead of 8; ~1.3 kB, one Ethernet frame). 1 = one sample per vehicle.
+  group_size: 8
 
 integrator:
   # adams: Adams-Moulton with fixed-point iteration (non-stiff; the right choice here).

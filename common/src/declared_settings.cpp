@@ -152,6 +152,10 @@ const SettingsScheme& PlantSimScheme() {
           .Number("telemetry.rate_hz", 20.0, AtLeast(1e-3), AtMost(1e4), "1/time unit",
                   "Telemetry samples per simulation time unit, every vehicle (20 = every 0.05 time unit). The "
                   "executor's telemetry_timeout_s (2.5 periods at real time) assumes 20.")
+          .Integer("telemetry.group_size", 8, 1, 64, "vehicles",
+                   "Vehicles per telemetry batch: one DDS sample (and writer) per group of this many vehicles and "
+                   "instant, instead of one per vehicle. 8 samples (~1.3 kB) fit one Ethernet frame, so a lost "
+                   "packet costs at most 8 vehicles one sample; 1 is one sample per vehicle.")
           .Choice("integrator.method", "adams", {"adams", "bdf"},
                   "adams: Adams-Moulton with fixed-point iteration (non-stiff; the right choice here). bdf: BDF "
                   "with Newton, dense linear solver and the analytic Jacobian (cross-check).")

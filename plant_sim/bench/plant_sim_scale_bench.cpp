@@ -36,7 +36,7 @@
 //            period late), the largest lag behind real time, this process's CPU share.
 //
 //   <build>/plant_sim/retarget_bench_plant_sim_scale [--vehicles 100,300,1000] [--seconds 10]
-//       [--paced-seconds 10] [--intraprocess] [--config DIR]
+//       [--paced-seconds 10] [--intraprocess] [--config DIR] [--group-sizes 1,8]
 #include "retarget/common/config.hpp"
 #include "retarget/dds/participant.hpp"
 #include "retarget/dds/reader.hpp"
@@ -247,8 +247,9 @@ std::unique_ptr<Rig> MakeRig(const config::Fleet& fleet, const sim::PlantSimSett
   rig->node = std::make_unique<plant_sim_node::PlantSimNode>(*rig->node_participant, fleet, settings);
   const Clock::time_point t1 = Clock::now();
   rig->create_s = Seconds(t1 - t0).count();
-  const int n = static_cast<int>(fleet.vehicles.size());
-  rig->matched = rig->telemetry->WaitForWriters(n, std::chrono::seconds(180)) &&
+  const std::size_t g = settings.telemetry_group_size;
+  const int writers = static_cast<int>((fleet.vehicles.size() + g - 1) / g);  // one per group of vehicles
+  rig->matched = rig->telemetry->WaitForWriters(writers, std::chrono::seconds(180)) &&
                  rig->commands->WaitForReaders(1, std::chrono::seconds(30));
   rig->discovery_s = Seconds(Clock::now() - t1).count();
   rig->create_rss_mib = RssMiB() - rss0;
@@ -416,6 +417,11 @@ int Main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--intraprocess", intraprocess, "keep Fast DDS intraprocess delivery (default: off, UDP loopback)");
   app.add_option("--config", config_dir, "config folder (plant_sim.yaml, vehicles.yaml, dds_profiles.xml)");
+  std::vector<int> group_sizes;
+  app.add_option("--group-sizes", group_sizes,
+                 "telemetry.group_size values to compare, each size run with each (default: the shipped one)")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 64));
   CLI11_PARSE(app, argc, argv);
 
   if (!intraprocess) {
@@ -440,7 +446,12 @@ int Main(int argc, char** argv) {
   std::fflush(stdout);
 
   const int domain = test::UniqueDomainId("retarget_bench_plant_sim_scale");
-  for (int n : sizes) {
+  if (group_sizes.empty()) group_sizes.push_back(static_cast<int>(settings.telemetry_group_size));
+  const sim::PlantSimSettings shipped_settings = settings;
+  for (int n : sizes) for (int group_size : group_sizes) {
+    settings = shipped_settings;
+    settings.telemetry_group_size = static_cast<std::size_t>(group_size);
+    std::printf("-- N = %d vehicles, telemetry.group_size %d --\n", n, group_size);
     const config::Fleet fleet = MakeFleet(shipped, n);
     sim::PlantSimSettings unpaced_settings = settings;
     unpaced_settings.as_fast_as_possible = true;

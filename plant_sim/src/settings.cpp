@@ -13,6 +13,7 @@ PlantSimSettings LoadPlantSimSettings(const config::SettingValues& v) {
   out.real_time_factor = v.Number("real_time_factor");
   out.as_fast_as_possible = v.Bool("as_fast_as_possible");
   out.telemetry_rate_hz = v.Number("telemetry.rate_hz");
+  out.telemetry_group_size = static_cast<std::size_t>(v.Integer("telemetry.group_size"));
 
   IntegratorOptions& integ = out.integrator;
   try {

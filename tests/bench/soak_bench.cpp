@@ -225,7 +225,7 @@ class Soak {
     to.vehicle_ids = {kVehicles[0], kVehicles[1]};
     to.on_sample = [this](const msg::Telemetry& t) {
       std::lock_guard<std::mutex> lock(mutex_);
-      latest_telemetry_[t.vehicle_id().to_string()] = t;
+      latest_telemetry_[t.vehicle_id()] = t;
       changed_.notify_all();
     };
     telemetry_ = std::make_unique<rdds::Reader<msg::Telemetry>>(*participant_, to);

@@ -51,6 +51,14 @@ std::string Payload(const Message& m) {
   return PayloadWithVehicleId(m, std::string(m.vehicle_id()));
 }
 
+std::string BatchPayload(const msg::TelemetryBatch& batch) {
+  dds::TopicTraits<msg::TelemetryBatch>::PubSubType type;
+  msg::TelemetryBatch copy = batch;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
+  if (!type.serialize(&copy, &payload)) throw std::runtime_error("BatchPayload: does not serialise");
+  return std::string(reinterpret_cast<const char*>(payload.data), payload.length);
+}
+
 bool Contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
 // Waits until `process`'s stderr contains `text`.
@@ -199,7 +207,7 @@ TEST(EndToEnd, BadRequestsAndCommandsAreAnsweredWithReasons) {
 
 TEST(EndToEnd, BadTelemetrySchedulesAndStatusesAreDroppedLoggedAndCounted) {
   System system(RETARGET_TEST_NAME);
-  RawWriter telemetry(RawOptions(system), "retarget/telemetry", "retarget::msg::Telemetry", "telemetry_writer");
+  RawWriter telemetry(RawOptions(system), "retarget/telemetry", "retarget::msg::TelemetryBatch", "telemetry_writer");
   RawWriter schedules(RawOptions(system), "retarget/schedule", "retarget::msg::TorqueSchedule", "schedule_writer");
   RawWriter statuses(RawOptions(system), "retarget/status", "retarget::msg::RetargetStatus", "status_writer");
   WaitMatched(telemetry, 3);  // planner, executor, the test
@@ -211,11 +219,26 @@ TEST(EndToEnd, BadTelemetrySchedulesAndStatusesAreDroppedLoggedAndCounted) {
   t.sim_time(1.0);
   t.model(msg::Model::MODEL_A);
   t.state({0.0, kNaN, 0.0, 0.0});
-  ASSERT_TRUE(telemetry.Write(Payload(t), "sc-a"));
+  // Telemetry travels in batches (one per group of vehicles): each sample is checked on its own.
+  msg::TelemetryBatch batch;
+  batch.group_id("sc-a");
+  batch.samples({t});
+  ASSERT_TRUE(telemetry.Write(BatchPayload(batch), "sc-a"));
   const std::string dropped_telemetry =
       "dropped an invalid sample on retarget/telemetry (vehicle 'sc-a'): the state is not finite (1 invalid so far)";
   EXPECT_TRUE(WaitForStderr(system.executor(), "executor: " + dropped_telemetry, 10s)) << system.Describe();
   EXPECT_TRUE(WaitForStderr(system.planner(), "planner: " + dropped_telemetry, 10s)) << system.Describe();
+  // A vehicle id beyond the bound inside a batch is not cut on receipt (the type does not bound
+  // it): it is refused by its length. (After the readers' 5 s between two logged invalid samples.)
+  std::this_thread::sleep_for(5500ms);
+  t.state({0.0, 0.0, 0.0, 0.0});
+  t.vehicle_id(std::string(70, 'v'));
+  batch.samples({t});
+  ASSERT_TRUE(telemetry.Write(BatchPayload(batch), "sc-a"));
+  const std::string long_id = "dropped an invalid sample on retarget/telemetry (vehicle '" + std::string(70, 'v') +
+                              "'): vehicle id is 70 characters long; at most 64 are allowed (the DDS key bound) (2 "
+                              "invalid so far)";
+  EXPECT_TRUE(WaitForStderr(system.executor(), "executor: " + long_id, 10s)) << system.Describe();
 
   // An "optimal" schedule with a torque beyond the limit for a request nobody made: the
   // executor must not start it.

@@ -90,7 +90,7 @@ class System {
     dds::ReaderOptions<msg::Telemetry> to;
     to.on_sample = [this](const msg::Telemetry& t) {
       std::lock_guard<std::mutex> lock(mutex_);
-      latest_telemetry_[t.vehicle_id().to_string()] = t;
+      latest_telemetry_[t.vehicle_id()] = t;
     };
     telemetry_ = std::make_unique<dds::Reader<msg::Telemetry>>(*participant_, to);
     dds::ReaderOptions<msg::TorqueCommand> co;

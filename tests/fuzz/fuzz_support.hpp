@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
+#include <type_traits>
 #include <string>
 
 #include <fastdds/rtps/common/SerializedPayload.h>
@@ -36,6 +37,7 @@ const config::Fleet& DefaultFleet();
 /// the same TopicDataType the processes' readers use. Nothing when it refuses them.
 template <class Message>
 std::optional<Message> Deserialize(const std::uint8_t* data, std::size_t size) {
+  static_assert(std::is_same_v<dds::WireType<Message>, Message>, "deserialise what travels: msg::TelemetryBatch");
   if (size > 1 << 20) return std::nullopt;
   eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(size));
   if (size > 0) std::copy(data, data + size, payload.data);
@@ -52,6 +54,7 @@ std::optional<Message> Deserialize(const std::uint8_t* data, std::size_t size) {
 /// Serialises a sample as a writer does (encapsulation header included); for seeds.
 template <class Message>
 std::string Serialize(const Message& sample) {
+  static_assert(std::is_same_v<dds::WireType<Message>, Message>, "serialise what travels: msg::TelemetryBatch");
   typename dds::TopicTraits<Message>::PubSubType type;
   Message copy = sample;
   eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());

@@ -124,7 +124,20 @@ int main(int argc, char** argv) {
     t.state({0, 0, 0.3, -0.2});
     t.applied_u({0, 1});
     t.active_request_id(3);
-    Write("telemetry", "0", t);
+    // What the plant writes: a group's batch (here sc-a's group of the shipped fleet, 3 of them).
+    msg::TelemetryBatch b;
+    b.group_id("sc-a");
+    msg::Telemetry a = t;
+    a.vehicle_id("sc-a");
+    a.model(msg::Model::MODEL_A);
+    msg::Telemetry c = t;
+    c.vehicle_id("sc-c");
+    c.model(msg::Model::MODEL_C);
+    b.samples({a, t, c});
+    Write("telemetry", "0", b);
+    b.group_id("sc-b");
+    b.samples({t});
+    Write("telemetry", "one", b);
   }
 
   {

@@ -80,8 +80,8 @@ class Client {
     dds::ReaderOptions<msg::Telemetry> to;
     to.on_sample = [this](const msg::Telemetry& t) {
       std::lock_guard<std::mutex> lock(mutex_);
-      latest_[t.vehicle_id().to_string()] = t;
-      active_commands_[t.vehicle_id().to_string()].insert(t.active_command_id());
+      latest_[t.vehicle_id()] = t;
+      active_commands_[t.vehicle_id()].insert(t.active_command_id());
       ++telemetry_count_;
     };
     telemetry = std::make_unique<dds::Reader<msg::Telemetry>>(*participant, to);

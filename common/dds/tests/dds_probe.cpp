@@ -59,7 +59,7 @@ int Subscribe(dds::Participant& participant, int expect, double timeout_s, const
   while (received < expect && std::chrono::steady_clock::now() < deadline && !dds::ShutdownRequested()) {
     if (auto sample = reader.WaitFor(20ms)) {
       ++received;
-      Say("received " + sample->vehicle_id().to_string() + " " + std::to_string(probe::IdOf(*sample)));
+      Say("received " + std::string(sample->vehicle_id()) + " " + std::to_string(probe::IdOf(*sample)));
     }
   }
   Say("done " + std::to_string(received));

@@ -59,7 +59,7 @@ std::vector<T> Collect(Reader<T>& reader, std::size_t count, std::chrono::millis
 template <class T>
 std::map<std::string, std::vector<unsigned long long>> IdsByVehicle(const std::vector<T>& samples) {
   std::map<std::string, std::vector<unsigned long long>> ids;
-  for (const T& sample : samples) ids[sample.vehicle_id().to_string()].push_back(probe::IdOf(sample));
+  for (const T& sample : samples) ids[std::string(sample.vehicle_id())].push_back(probe::IdOf(sample));
   return ids;
 }
 

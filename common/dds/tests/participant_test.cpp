@@ -148,7 +148,7 @@ TEST(ParticipantErrors, TopicNameWithTwoTypes) {
   options.profile = std::string(profile::kTelemetryWriter);
   EXPECT_DDS_ERROR(Writer<msg::Telemetry>(participant, options),
                    "DDS topic 'retarget/status' already exists with type 'retarget::msg::RetargetStatus', not "
-                   "'retarget::msg::Telemetry'");
+                   "'retarget::msg::TelemetryBatch'");
 }
 
 // ------------------------------------------------------------------- behaviour
@@ -199,6 +199,45 @@ TEST(Reader, VehicleFilterAtTheApplicationLevel) {
   const auto after = Collect(reader, 1, seconds(10));
   ASSERT_EQ(after.size(), 1u);
   EXPECT_EQ(after[0].vehicle_id(), "sc-a");
+}
+
+TEST(Reader, TelemetryBatchesAreDeliveredSampleBySampleEachCheckedOnItsOwn) {
+  Participant participant(TestOptions());
+  Writer<msg::Telemetry> writer(participant);
+  ReaderOptions<msg::Telemetry> options;
+  options.vehicle_ids = {"sc-a", "sc-c", "sc-d"};
+  Reader<msg::Telemetry> reader(participant, options);
+  ASSERT_TRUE(writer.WaitForReaders(1, seconds(10)));
+  std::vector<msg::Telemetry> group(4);
+  const char* ids[] = {"sc-a", "sc-b", "sc-c", "sc-d"};
+  for (std::size_t i = 0; i < group.size(); ++i) {
+    group[i].vehicle_id(ids[i]);
+    group[i].sim_time(1.5);
+    group[i].state({0.1 * static_cast<double>(i), 0, 0, 0});
+  }
+  group[2].state({0, std::numeric_limits<double>::quiet_NaN(), 0, 0});  // sc-c: invalid, dropped alone
+  ASSERT_TRUE(writer.WriteBatch("sc-a", group.data(), group.size()));
+  const auto received = Collect(reader, 2, seconds(10));
+  ASSERT_EQ(received.size(), 2u);
+  EXPECT_EQ(received[0].vehicle_id(), "sc-a");
+  EXPECT_EQ(received[1].vehicle_id(), "sc-d");  // sc-b filtered out, sc-c invalid
+  EXPECT_EQ(received[1].state()[0], 0.1 * 3);
+  EXPECT_FALSE(reader.WaitFor(milliseconds(200)).has_value());
+  EXPECT_EQ(reader.ReceivedCount(), 4u);  // samples, not batches
+  EXPECT_EQ(reader.FilteredOutCount(), 1u);
+  EXPECT_EQ(reader.InvalidCount(), 1u);
+  // Beyond the batch bound or with an id beyond its bound: refused when written, nothing sent.
+  std::vector<msg::Telemetry> too_many(kMaxTelemetryBatch + 1, group[0]);
+  EXPECT_FALSE(writer.WriteBatch("sc-a", too_many.data(), too_many.size()));
+  group[0].vehicle_id(std::string(kMaxVehicleIdLength + 1, 'v'));
+  EXPECT_FALSE(writer.WriteBatch("sc-a", group.data(), 1));
+  EXPECT_FALSE(writer.WriteBatch(std::string(kMaxVehicleIdLength + 1, 'g'), group.data() + 1, 1));
+  EXPECT_EQ(writer.WriteFailures(), 3u);
+  // Write() of one sample is a batch of one, keyed by the vehicle.
+  ASSERT_TRUE(writer.Write(group[3]));
+  const auto one = Collect(reader, 1, seconds(10));
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one[0].vehicle_id(), "sc-d");
 }
 
 TEST(Reader, CallbackInsteadOfTheQueue) {

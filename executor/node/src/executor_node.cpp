@@ -168,7 +168,7 @@ void ExecutorNode::Run(const std::function<bool()>& keep_running) {
     const double now = dds::WallClockSeconds();  // this process's clock only
     for (const msg::Telemetry& t : telemetry_.TakeAll()) {
       executor::TelemetrySample sample;
-      sample.vehicle_id = t.vehicle_id().to_string();
+      sample.vehicle_id = t.vehicle_id();
       sample.sim_time = t.sim_time();
       sample.state = dds::ToState(t.state());
       Publish(executor_.OnTelemetry(sample, now));

@@ -84,7 +84,7 @@ PlannerNode::PlannerNode(dds::Participant& participant, config::Fleet fleet, Nod
         dds::ReaderOptions<msg::Telemetry> o;
         // Only copies the sample into the service (a lock and an assignment).
         o.on_sample = [this](const msg::Telemetry& t) {
-          service_.ObserveTelemetry(t.vehicle_id().to_string(), t.sim_time(), dds::ToState(t.state()));
+          service_.ObserveTelemetry(t.vehicle_id(), t.sim_time(), dds::ToState(t.state()));
         };
         return o;
       }()),

@@ -142,8 +142,17 @@ PlantSimNode::PlantSimNode(dds::Participant& participant, const config::Fleet& f
     throw std::invalid_argument("plant_sim: real-time factor must be finite and > 0");
   }
   const dds::WriterOptions telemetry_options = TelemetryWriterOptions(settings);
-  telemetry_.reserve(plant_.size());
-  for (std::size_t i = 0; i < plant_.size(); ++i) telemetry_.emplace_back(participant, telemetry_options);
+  if (settings.telemetry_group_size < 1 || settings.telemetry_group_size > dds::kMaxTelemetryBatch) {
+    throw std::invalid_argument("plant_sim: telemetry group size must be in [1, " +
+                                std::to_string(dds::kMaxTelemetryBatch) + "]");
+  }
+  group_size_ = settings.telemetry_group_size;
+  const std::size_t groups = (plant_.size() + group_size_ - 1) / group_size_;
+  telemetry_.reserve(groups);
+  for (std::size_t g = 0; g < groups; ++g) {
+    telemetry_.emplace_back(participant, telemetry_options);
+    group_ids_.push_back(plant_.vehicle(g * group_size_).id());
+  }
   publisher_ = std::thread([this] { PublishLoop(); });
   if (const char* delay = std::getenv("RETARGET_FAULT_COMMAND_DELAY_S"); delay && *delay) {
     fault_command_delay_s_ = std::max(0.0, std::strtod(delay, nullptr));
@@ -187,8 +196,16 @@ void PlantSimNode::PublishLoop() {
     publish_cv_.notify_all();
     lock.unlock();
     const Clock::time_point start = Clock::now();
-    for (std::size_t k = 0; k < writing.vehicles.size(); ++k) {
-      if (telemetry_[writing.vehicles[k]].Write(writing.messages[k])) ++telemetry_samples_;
+    // The messages are in vehicle order: each run of one group's vehicles is its batch.
+    for (std::size_t k = 0; k < writing.vehicles.size();) {
+      const std::size_t group = writing.vehicles[k] / group_size_;
+      std::size_t end = k + 1;
+      while (end < writing.vehicles.size() && writing.vehicles[end] / group_size_ == group) ++end;
+      if (telemetry_[group].WriteBatch(group_ids_[group], &writing.messages[k], end - k)) {
+        telemetry_samples_ += end - k;
+        ++telemetry_batches_;
+      }
+      k = end;
     }
     write_ns_ += Nanoseconds(Clock::now() - start);
     lock.lock();
@@ -235,6 +252,7 @@ void PlantSimNode::Stop() {
 NodeCounters PlantSimNode::counters() const {
   NodeCounters c;
   c.telemetry_samples = telemetry_samples_.load();
+  c.telemetry_batches = telemetry_batches_.load();
   c.commands_accepted = commands_accepted_.load();
   c.commands_refused = commands_refused_.load();
   c.late_samples = late_samples_.load();

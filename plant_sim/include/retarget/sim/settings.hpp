@@ -5,6 +5,7 @@
 #include "retarget/common/config.hpp"
 #include "retarget/sim/vehicle_simulator.hpp"
 
+#include <cstddef>
 #include <string>
 
 namespace retarget::sim {
@@ -19,6 +20,9 @@ struct PlantSimSettings {
   bool as_fast_as_possible = false;
   /// Telemetry samples per simulation time unit (key telemetry.rate_hz), in [1e-3, 10000].
   double telemetry_rate_hz = 20.0;
+  /// Vehicles per telemetry batch, one DDS sample and writer per group (key
+  /// telemetry.group_size), in [1, 64].
+  std::size_t telemetry_group_size = 8;
   /// Keys integrator.method ("adams" | "bdf"), integrator.relative_tolerance,
   /// integrator.absolute_tolerance, integrator.max_steps_per_advance,
   /// integrator.max_step_size.

@@ -42,6 +42,7 @@ inline constexpr std::size_t kMaxVehicleIdLength = config::kMaxVehicleIdLength; 
 inline constexpr std::size_t kMaxReasonLength = 1024;                           ///< string<1024> reason
 inline constexpr std::size_t kMaxSegments = 64;      ///< sequence<TorqueSegment, 64>
 inline constexpr std::size_t kMaxSwitchTimes = 64;   ///< sequence<double, 64>
+inline constexpr std::size_t kMaxTelemetryBatch = 64;  ///< sequence<Telemetry, 64> of a TelemetryBatch
 
 // The IDL's vehicle_id bound is the constant the fleet loader and the CLI check.
 static_assert(std::remove_reference_t<decltype(std::declval<msg::RetargetRequest&>().vehicle_id())>::max_size ==
@@ -98,6 +99,16 @@ inline std::string VehicleIdProblemOf(const std::string& id) {
   return problem.empty() ? problem : "vehicle id " + problem;
 }
 
+// The key of a sample: its vehicle id, or a telemetry batch's group id.
+template <class Message>
+const auto& KeyOf(const Message& sample) {
+  if constexpr (std::is_same_v<Message, msg::TelemetryBatch>) {
+    return sample.group_id();
+  } else {
+    return sample.vehicle_id();
+  }
+}
+
 template <class Message>
 constexpr bool kHasReason = std::is_same_v<Message, msg::TorqueSchedule> || std::is_same_v<Message, msg::RetargetStatus>;
 template <class Message>
@@ -109,7 +120,17 @@ constexpr bool kHasSegments = std::is_same_v<Message, msg::TorqueSchedule> || st
 /// and the lengths of its segment and switch-time lists.
 template <class Message>
 std::string WriteBoundProblem(const Message& sample) {
-  const std::size_t id_length = detail::LengthOf(sample.vehicle_id());
+  if constexpr (std::is_same_v<Message, msg::TelemetryBatch>) {
+    if (sample.group_id().size() == 0) return "group id is empty";
+    if (sample.samples().size() > kMaxTelemetryBatch) {
+      return detail::Count(sample.samples().size(), "telemetry samples in a batch", kMaxTelemetryBatch);
+    }
+    for (const msg::Telemetry& t : sample.samples()) {
+      if (std::string p = WriteBoundProblem(t); !p.empty()) return p;
+    }
+    return "";
+  }
+  const std::size_t id_length = detail::LengthOf(detail::KeyOf(sample));
   if (id_length == 0) return "vehicle id is empty";
   if (id_length > kMaxVehicleIdLength) {
     return "vehicle id of " + std::to_string(id_length) + " characters, more than the IDL bound of " +
@@ -279,6 +300,16 @@ inline std::string SampleProblem(const msg::Telemetry& t) {
   return "";
 }
 
+/// A batch as a whole: its group id and its size. Its samples are checked one by one
+/// (SampleProblem of each), so that one bad sample does not cost the group's others.
+inline std::string SampleProblem(const msg::TelemetryBatch& b) {
+  if (const std::string p = config::VehicleIdProblem(b.group_id().to_string()); !p.empty()) return "group id " + p;
+  if (b.samples().size() > kMaxTelemetryBatch) {
+    return detail::Count(b.samples().size(), "telemetry samples in a batch", kMaxTelemetryBatch);
+  }
+  return "";
+}
+
 inline std::string SampleProblem(const msg::RetargetStatus& s) {
   if (auto p = detail::VehicleIdProblemOf(detail::TextOf(s.vehicle_id())); !p.empty()) return p;
   if (auto p = detail::EnumProblem(s.state(), "state"); !p.empty()) return p;
@@ -293,14 +324,15 @@ inline std::string SampleProblem(const msg::RetargetStatus& s) {
 /// silently. `wire_length` is the id's length on the wire (ReceivedVehicleIdLength()).
 template <class Message>
 std::string CutVehicleIdProblem(const Message& sample, std::size_t wire_length) {
-  const std::size_t got = detail::LengthOf(sample.vehicle_id());
+  const std::size_t got = detail::LengthOf(detail::KeyOf(sample));
   if (wire_length == got) return "";
+  const char* what = std::is_same_v<Message, msg::TelemetryBatch> ? "group id" : "vehicle id";
   if (wire_length > kMaxVehicleIdLength) {
-    return "vehicle id of " + std::to_string(wire_length) + " characters, more than the IDL bound of " +
-           std::to_string(kMaxVehicleIdLength) + " (cut on receipt to '" + detail::TextOf(sample.vehicle_id()) + "')";
+    return std::string(what) + " of " + std::to_string(wire_length) + " characters, more than the IDL bound of " +
+           std::to_string(kMaxVehicleIdLength) + " (cut on receipt to '" + detail::TextOf(detail::KeyOf(sample)) + "')";
   }
-  return "vehicle id holds a NUL character at position " + std::to_string(got + 1) + " (cut on receipt to '" +
-         detail::TextOf(sample.vehicle_id()) + "')";
+  return std::string(what) + " holds a NUL character at position " + std::to_string(got + 1) + " (cut on receipt to '" +
+         detail::TextOf(detail::KeyOf(sample)) + "')";
 }
 
 /// What a reader finds wrong with a sample it received ("" when nothing is): an id cut on

@@ -16,6 +16,7 @@
 #include <mutex>
 #include <optional>
 #include <set>
+#include <type_traits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -79,6 +80,8 @@ class Reader {
   using Message = T;
   using Traits = TopicTraits<T>;
   using Options = ReaderOptions<T>;
+  /// What travels on the topic: T, or a batch of T (telemetry, topics.hpp).
+  using Wire = WireType<T>;
 
   /// Creates the reader on `participant`'s subscriber. Durable samples may be delivered as
   /// soon as the constructor returns.
@@ -204,27 +207,60 @@ class Reader {
 
     // Runs on the DDS listener thread: take, filter, enqueue; nothing else.
     void Drain(eprosima::fastdds::dds::DataReader* reader) {
-      T sample;
+      Wire wire;
       eprosima::fastdds::dds::SampleInfo info;
-      while (reader->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      while (reader->take_next_sample(&wire, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) continue;  // dispose / unregister notifications carry no data
-        received.fetch_add(1);
-        if (const std::string problem = ReceivedSampleProblem(sample, ReceivedVehicleIdLength()); !problem.empty()) {
-          Invalid(sample, problem);
-          continue;
-        }
-        const std::string vehicle_id(sample.vehicle_id());
-        NoteInstance(info.instance_handle, vehicle_id);
-        if (!Accepts(vehicle_id)) {
-          filtered_out.fetch_add(1);
-          continue;
-        }
-        if (on_sample) {
-          on_sample(sample);
+        if constexpr (std::is_same_v<Wire, T>) {
+          received.fetch_add(1);
+          if (const std::string problem = ReceivedSampleProblem(wire, ReceivedVehicleIdLength()); !problem.empty()) {
+            Invalid(wire, problem);
+            continue;
+          }
+          NoteInstance(info.instance_handle, std::string(wire.vehicle_id()));
+          Deliver(wire);
         } else {
-          queue.Push(sample);
+          // A batch (telemetry): the batch as a whole, then each of its samples on its own.
+          if (const std::string problem = ReceivedSampleProblem(wire, ReceivedVehicleIdLength()); !problem.empty()) {
+            received.fetch_add(1);
+            InvalidBatch(problem);
+            continue;
+          }
+          NoteInstance(info.instance_handle, wire.group_id().to_string());
+          for (const T& sample : wire.samples()) {
+            received.fetch_add(1);
+            if (const std::string problem = SampleProblem(sample); !problem.empty()) {
+              Invalid(sample, problem);
+              continue;
+            }
+            Deliver(sample);
+          }
         }
       }
+    }
+
+    void Deliver(const T& sample) {
+      if (!Accepts(std::string(sample.vehicle_id()))) {
+        filtered_out.fetch_add(1);
+        return;
+      }
+      if (on_sample) {
+        on_sample(sample);
+      } else {
+        queue.Push(sample);
+      }
+    }
+
+    // A batch refused as a whole (its group id, its size): counted once, logged like an
+    // invalid sample (on_invalid takes samples, not batches).
+    void InvalidBatch(const std::string& problem) {
+      const std::uint64_t count = invalid.fetch_add(1) + 1;
+      const auto now = std::chrono::steady_clock::now();
+      std::lock_guard<std::mutex> lock(log_mutex);
+      if (logged_invalid != 0 && now - last_invalid_log < kInvalidLogInterval) return;
+      log::Warn("dropped an invalid batch on {}: {} ({} invalid so far)", topic, problem, count);
+      last_invalid_log = now;
+      logged_invalid = count;
     }
 
     BlockingQueue<T> queue;

@@ -16,6 +16,7 @@
 #include <cstddef>
 #include <string>
 #include <string_view>
+#include <type_traits>
 
 #include "Retarget.h"
 #include "RetargetPubSubTypes.h"
@@ -31,7 +32,7 @@ namespace topic {
 inline constexpr std::string_view kRequest = "retarget/request";      ///< msg::RetargetRequest
 inline constexpr std::string_view kSchedule = "retarget/schedule";    ///< msg::TorqueSchedule
 inline constexpr std::string_view kCommand = "retarget/command";      ///< msg::TorqueCommand
-inline constexpr std::string_view kTelemetry = "retarget/telemetry";  ///< msg::Telemetry
+inline constexpr std::string_view kTelemetry = "retarget/telemetry";  ///< msg::TelemetryBatch of msg::Telemetry
 inline constexpr std::string_view kStatus = "retarget/status";        ///< msg::RetargetStatus
 }  // namespace topic
 
@@ -66,7 +67,7 @@ inline thread_local std::size_t received_vehicle_id_length = 0;
 /// harnesses deserialise with.
 ///
 /// It also measures the vehicle id as it is on the wire (vehicle_id is the first member of
-/// every topic type): the generated fixed_string<64> cuts a longer id, or one holding a NUL,
+/// every topic type; a telemetry batch's group_id): the generated fixed_string<64> cuts a longer id, or one holding a NUL,
 /// silently, so Reader<T> compares ReceivedVehicleIdLength() with the id it got and answers a
 /// cut id as invalid instead of acting on another vehicle's name.
 template <class Generated>
@@ -132,14 +133,34 @@ struct TopicTraits<msg::TorqueCommand> {
   static constexpr std::string_view kReaderProfile = profile::kCommandReader;
 };
 
-/// Traits of retarget/telemetry.
+/// Traits of retarget/telemetry. Its samples travel in batches (msg::TelemetryBatch, one per
+/// group of vehicles and instant, keyed by the group's id): Reader<msg::Telemetry> unpacks each
+/// batch and delivers its samples one by one, validated one by one; Writer<msg::Telemetry>
+/// writes a batch of one (Write) or a group's batch (WriteBatch).
 template <>
 struct TopicTraits<msg::Telemetry> {
-  using PubSubType = GuardedPubSubType<msg::TelemetryPubSubType>;
+  using Wire = msg::TelemetryBatch;
+  using PubSubType = GuardedPubSubType<msg::TelemetryBatchPubSubType>;
   static constexpr std::string_view kTopicName = topic::kTelemetry;
   static constexpr std::string_view kWriterProfile = profile::kTelemetryWriter;
   static constexpr std::string_view kReaderProfile = profile::kTelemetryReader;
 };
+
+/// The fuzz harnesses and raw tests name the wire type: the same topic.
+template <>
+struct TopicTraits<msg::TelemetryBatch> : TopicTraits<msg::Telemetry> {};
+
+/// The type a topic's samples have on the wire: T itself, but for telemetry's batches.
+template <class T, class = void>
+struct WireOf {
+  using type = T;
+};
+template <class T>
+struct WireOf<T, std::void_t<typename TopicTraits<T>::Wire>> {
+  using type = typename TopicTraits<T>::Wire;
+};
+template <class T>
+using WireType = typename WireOf<T>::type;
 
 /// Traits of retarget/status.
 template <>

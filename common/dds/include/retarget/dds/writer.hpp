@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <type_traits>
 
 #include "retarget/dds/bounds.hpp"
 #include "retarget/dds/detail/endpoints.hpp"
@@ -38,6 +39,8 @@ class Writer {
  public:
   using Message = T;
   using Traits = TopicTraits<T>;
+  /// What travels on the topic: T, or a batch of T (telemetry, topics.hpp).
+  using Wire = WireType<T>;
 
   /// Creates the writer on `participant`'s publisher.
   /// @throws DdsError if the profile is absent, deadline_s is not in (0, 1e6] seconds,
@@ -65,17 +68,39 @@ class Writer {
   /// same way, naming the bound; a reason at its 1024-character bound is sent ending in
   /// kTruncationMarker (the generated fixed_string may have cut it).
   bool Write(const T& sample) {
-    const std::string problem = WriteBoundProblem(sample);
-    if (!problem.empty()) return core_->Refuse(problem);
-    if (ReasonNeedsMarker(sample)) {
-      T marked = sample;
-      MarkTruncated(marked);
-      return core_->Write(&marked);
+    if constexpr (!std::is_same_v<Wire, T>) {
+      return WriteBatch(std::string(sample.vehicle_id()), &sample, 1);
+    } else {
+      const std::string problem = WriteBoundProblem(sample);
+      if (!problem.empty()) return core_->Refuse(problem);
+      if (ReasonNeedsMarker(sample)) {
+        T marked = sample;
+        MarkTruncated(marked);
+        return core_->Write(&marked);
+      }
+      return core_->Write(&sample);
     }
-    return core_->Write(&sample);
   }
 
   /// Readers matched now (compatible QoS, discovered).
+  /// Telemetry only: writes the `count` samples at `samples` as one batch of group `group_id`
+  /// (one DDS sample, keyed by the group: the plant writes one per group of vehicles and
+  /// instant). Refused (false, logged) beyond kMaxTelemetryBatch samples or with an id out of
+  /// bounds.
+  template <class U = T, class = std::enable_if_t<!std::is_same_v<WireType<U>, U>>>
+  bool WriteBatch(const std::string& group_id, const T* samples, std::size_t count) {
+    if (group_id.size() > kMaxVehicleIdLength) {
+      return core_->Refuse("group id of " + std::to_string(group_id.size()) + " characters, more than the IDL bound of " +
+                           std::to_string(kMaxVehicleIdLength));
+    }
+    Wire batch;
+    batch.group_id(group_id);
+    batch.samples().assign(samples, samples + count);
+    const std::string problem = WriteBoundProblem(batch);
+    if (!problem.empty()) return core_->Refuse(problem);
+    return core_->Write(&batch);
+  }
+
   int MatchedReaders() const { return core_->MatchedReaders(); }
 
   /// Waits until at least `count` readers are matched; false on timeout.

@@ -6,7 +6,8 @@
 //         so the newest command of a previous run (which the writer keeps for durable
 //         readers) is in another time base and must never be executed.
 // Writes: retarget/telemetry (Telemetry of every vehicle at each sample time, a fixed rate in
-//         simulation time, one writer per vehicle: see telemetry_; written by a publisher
+//         simulation time, in batches: one TelemetryBatch and one writer per group of
+//         telemetry.group_size vehicles, see telemetry_; written by a publisher
 //         thread of the node, in parallel with the simulation of the next instant: see
 //         publisher_),
 //         retarget/status (RetargetStatus, source "plant_sim"): REJECTED
@@ -50,7 +51,8 @@ msg::Telemetry ToMessage(const sim::TelemetrySample& sample, double stamp_s);
 
 /// What the node has done so far (readable from any thread).
 struct NodeCounters {
-  std::uint64_t telemetry_samples = 0;  ///< Telemetry messages written
+  std::uint64_t telemetry_samples = 0;  ///< Telemetry samples written (one per vehicle and instant)
+  std::uint64_t telemetry_batches = 0;  ///< DDS samples they took (one per group and instant)
   std::uint64_t commands_accepted = 0;  ///< commands and holds applied
   std::uint64_t commands_refused = 0;   ///< commands refused (REJECTED status published)
   std::uint64_t late_samples = 0;       ///< samples published more than one period late (wall)
@@ -162,13 +164,18 @@ class PlantSimNode {
   };
   dds::BlockingQueue<InvalidCommand> invalid_commands_;
   dds::Reader<msg::TorqueCommand> commands_;
-  // One telemetry writer per vehicle (index as in plant_). A best-effort reader drops a sample
-  // whose sequence number is below the last it received from the same writer, so with one
-  // writer for the fleet a link that reorders datagrams (jitter) loses every vehicle's samples
-  // overtaken by another vehicle's of the same instant (seen: 1 in 5 delivered, gaps of 0.8 s,
-  // the executor's watchdog aborting). Per vehicle, only an older sample of the same vehicle is
-  // dropped, which is what KEEP_LAST 1 wants anyway (samples of one vehicle are a period apart).
+  // One telemetry writer per group of telemetry.group_size vehicles (group g: the vehicles
+  // g * size .. (g + 1) * size - 1 of plant_), writing one batch per instant. A best-effort
+  // reader drops a sample whose sequence number is below the last it received from the same
+  // writer, so with one writer for the fleet a link that reorders datagrams (jitter) loses
+  // every batch overtaken by another of the same instant (seen with one writer and one sample
+  // per vehicle: 1 in 5 delivered, gaps of 0.8 s, the executor's watchdog aborting). Per
+  // group, only an older batch of the same group is dropped, which is what KEEP_LAST 1 wants
+  // anyway (a group's batches are a period apart). One write per group instead of per vehicle:
+  // the writes were the plant's largest cost at 1,000 vehicles.
   std::vector<dds::Writer<msg::Telemetry>> telemetry_;
+  std::vector<std::string> group_ids_;  // the id of each group's first vehicle
+  std::size_t group_size_ = 1;
 
   // The publisher thread writes the telemetry of one sample instant while the simulation
   // thread computes the next: the loop takes max(simulation, writes) per instant, not their
@@ -193,6 +200,7 @@ class PlantSimNode {
   dds::Writer<msg::RetargetStatus> status_;
 
   std::atomic<std::uint64_t> telemetry_samples_{0};
+  std::atomic<std::uint64_t> telemetry_batches_{0};
   std::atomic<std::uint64_t> commands_accepted_{0};
   std::atomic<std::uint64_t> commands_refused_{0};
   std::atomic<std::uint64_t> late_samples_{0};
