@@ -7,7 +7,7 @@
 #   SKIP_SANITIZERS=1 bash scripts/test.sh   without the sanitizer pass
 #   SKIP_FUZZ=1 bash scripts/test.sh         without the short fuzzing run (scripts/fuzz.sh,
 #                                            clang): FUZZ_RUNS inputs per harness (default
-#                                            2000) from the fixed seed FUZZ_SEED (default 1),
+#                                            10000) from the fixed seed FUZZ_SEED (default 1),
 #                                            so every run tries the same inputs and a landing
 #                                            is never refused by a finding that was always
 #                                            there; exploratory fuzzing (new seeds, minutes per
@@ -31,7 +31,7 @@ if [ "${SKIP_SANITIZERS:-0}" != 1 ]; then
     ctest --test-dir "$here/build-asan" --output-on-failure -j"$jobs" -L unit --timeout 900
 fi
 if [ "${SKIP_FUZZ:-0}" != 1 ]; then
-  echo "== fuzzing: every harness of tests/fuzz, ${FUZZ_RUNS:-2000} inputs from seed ${FUZZ_SEED:-1} (libFuzzer, ASan + UBSan) =="
-  FUZZ_RUNS="${FUZZ_RUNS:-2000}" FUZZ_SEED="${FUZZ_SEED:-1}" JOBS="$jobs" bash "$here/scripts/fuzz.sh"
+  echo "== fuzzing: every harness of tests/fuzz, ${FUZZ_RUNS:-10000} inputs from seed ${FUZZ_SEED:-1} (libFuzzer, ASan + UBSan) =="
+  FUZZ_RUNS="${FUZZ_RUNS:-10000}" FUZZ_SEED="${FUZZ_SEED:-1}" JOBS="$jobs" bash "$here/scripts/fuzz.sh"
 fi
 echo "== all tests passed =="
