@@ -5,6 +5,7 @@
 // And a loop that stays behind (stalled at every turn) still takes the commands.
 #include "retarget/common/config.hpp"
 #include "retarget/dds/participant.hpp"
+#include "retarget/dds/reader.hpp"
 #include "retarget/dds/writer.hpp"
 #include "retarget/plant_sim_node/plant_sim_node.hpp"
 #include "retarget/test/domain_id.hpp"
@@ -12,6 +13,8 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <map>
+#include <string>
 #include <thread>
 
 namespace retarget::plant_sim_node {
@@ -53,6 +56,35 @@ TEST(PlantSimNodeLag, AStalledLoopCountsItsLateSamplesAndItsLag) {
   // It caught up (four vehicles are cheap): the lag of the last sample is below the largest.
   EXPECT_LT(c.lag_s, c.max_lag_s);
   EXPECT_LT(lag_before_stall, c.max_lag_s);
+}
+
+// Telemetry goes out in batches, one writer and one DDS sample per group of
+// telemetry.group_size vehicles and instant (issue 10: the per-vehicle writes were the plant's
+// largest cost at 1,000 vehicles); a reader still gets every vehicle's samples one by one.
+TEST(PlantSimNodeLag, TelemetryGoesOutInBatchesOfTheGroupSize) {
+  const config::Fleet fleet = ShippedFleet();
+  ASSERT_EQ(fleet.vehicles.size(), 4u);
+  dds::Participant participant(TestParticipant("plant_sim_node_batches_test"));
+  dds::Participant client(TestParticipant("plant_sim_node_batches_client"));
+  dds::Reader<msg::Telemetry> telemetry(client);
+  sim::PlantSimSettings settings;
+  settings.telemetry_group_size = 3;  // groups {sc-a, sc-b, sc-c} and {sc-d}
+  PlantSimNode node(participant, fleet, settings);
+  ASSERT_TRUE(telemetry.WaitForWriters(2, std::chrono::seconds(10)));
+  node.Run([&] { return node.sim_time() < 0.5; });
+  node.FlushTelemetry();
+  const NodeCounters c = node.counters();
+  ASSERT_GE(c.telemetry_samples, 8u);
+  EXPECT_EQ(c.telemetry_samples % 4, 0u);
+  EXPECT_EQ(c.telemetry_batches, c.telemetry_samples / 2);  // two batches per instant of four samples
+  EXPECT_EQ(telemetry.MatchedWriters(), 2);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  std::map<std::string, int> per_vehicle;
+  for (const msg::Telemetry& t : telemetry.TakeAll()) ++per_vehicle[t.vehicle_id()];
+  ASSERT_EQ(per_vehicle.size(), 4u);
+  for (const auto& [id, count] : per_vehicle) EXPECT_GE(count, 1) << id;
+  EXPECT_EQ(per_vehicle["sc-a"], per_vehicle["sc-b"]);  // one batch carries both
+  EXPECT_EQ(per_vehicle["sc-b"], per_vehicle["sc-c"]);
 }
 
 // Stalled 0.06 s at every turn (> the 0.05 s period), the loop never waits for a sample's due
