@@ -417,15 +417,17 @@ Outputs Executor::FollowPlannerStatus(const PlannerStatus& p, double wall_time) 
     }
     return out;
   }
-  if (p.state == State::kReceived) {
+  // Any planner status of a request names its admission: a newer one than the request flying
+  // ends that request (RECEIVED is the usual messenger, but after a restart or a lost sample the
+  // first one here may be PLANNED or a final: the newest admission wins all the same).
+  if (p.admission_seq != 0) {
     NoteAdmission(p.vehicle_id, p.admission_seq, p.request_id);
     if (track.execution && track.execution->seq < p.admission_seq) {
       out.Append(Preempt(p.vehicle_id, track, p.request_id));
       SyncJournal();
     }
-    return out;
   }
-  if (p.state != State::kPlanned) return out;  // the planner's own finals are not ours
+  if (p.state != State::kPlanned) return out;  // RECEIVED: noted; the planner's own finals are not ours
   // A hand-over: this executor owns the request from now on.
   const auto done = track.finished.find(p.request_id);
   if (done != track.finished.end()) {

@@ -1196,7 +1196,7 @@ bool Simulation::ProcessExecutorBatch(double wall) {
     delivered(s->vehicle, s->schedule.admission_seq, s->schedule.request_id);
   }
   for (const MsgPtr& s : statuses) {
-    if (s->status.source == Source::kPlanner && s->status.state == State::kReceived) {
+    if (s->status.source == Source::kPlanner && s->status.admission_seq != 0) {
       ex.NoteAdmission(s->vehicle, s->status.admission_seq, s->status.request_id);
       delivered(s->vehicle, s->status.admission_seq, s->status.request_id);
     }
@@ -1949,6 +1949,18 @@ const KnownFailure* Known(std::uint64_t seed) {
     if (k.seed == seed) return &k;
   }
   return nullptr;
+}
+
+// Seeds beyond the default range that once failed, run in every build (each is a few ms):
+// 8312 (diagnosis F: the newest admission known after an executor restart only from its PLANNED
+// status, an older schedule started first), 2821 and 8470 (a newer admission known from a
+// PLANNED or final status while an older request flew on). Found by RETARGET_SIM_SEEDS=10000.
+TEST(LifecycleSimulation, SeedsThatOnceFailed) {
+  for (const std::uint64_t seed : {8312u, 2821u, 8470u, 5285u, 7558u}) {
+    const Result r = Simulation(seed, false).Run();
+    EXPECT_TRUE(r.ok) << r.failure << "\n  replay: RETARGET_SIM_SEED=" << seed << " RETARGET_SIM_TRACE=1 "
+                      << "retarget_lifecycle_simulation_test";
+  }
 }
 
 TEST(LifecycleSimulation, InvariantsHoldOverRandomSchedules) {

@@ -123,8 +123,12 @@ void ExecutorNode::Process(std::vector<msg::TorqueSchedule> schedules, std::vect
   for (const msg::TorqueSchedule& s : schedules) {
     executor_.NoteAdmission(s.vehicle_id().to_string(), s.admission_seq(), s.request_id());
   }
+  // Every planner status of an admitted request names its admission, not only RECEIVED: after a
+  // restart the durable history may hold a request's PLANNED and no longer its RECEIVED (the
+  // lifecycle simulation's seed 8312: an older schedule was started, the newer admission known
+  // only from its PLANNED, handled after it).
   for (const msg::RetargetStatus& s : statuses) {
-    if (s.source() == msg::StatusSource::SOURCE_PLANNER && s.state() == msg::RetargetState::RECEIVED) {
+    if (s.source() == msg::StatusSource::SOURCE_PLANNER && s.admission_seq() != 0) {
       executor_.NoteAdmission(s.vehicle_id().to_string(), s.admission_seq(), s.request_id());
     }
   }
