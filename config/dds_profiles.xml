@@ -8,7 +8,8 @@
 
   Every topic is keyed by vehicle_id, so each vehicle is its own DDS instance: KEEP_LAST depths
   and max_samples_per_instance count samples PER VEHICLE, and one vehicle's traffic never
-  evicts another's. max_instances = 1024 bounds the fleet (Fast DDS's default of 10 would
+  evicts another's. Telemetry is the exception: its samples travel in batches keyed by a group
+  of vehicles (TelemetryBatch.group_id), so there they count per group. max_instances = 1024 bounds the fleet (Fast DDS's default of 10 would
   silently drop vehicles beyond the tenth); max_samples = max_instances * depth, as Fast DDS
   requires. allocated_samples is only the initial preallocation (memory grows on demand).
 
@@ -28,7 +29,7 @@
 
   Telemetry: BEST_EFFORT + VOLATILE, KEEP_LAST 1: only the newest measurement matters and a
   late joiner wants no old ones. DEADLINE is how the executor detects lost telemetry: its
-  reader's on_requested_deadline_missed fires for a vehicle whose telemetry stopped. DDS
+  reader's on_requested_deadline_missed fires for a group of vehicles (one TelemetryBatch instance per group, plant_sim.yaml telemetry.group_size) whose telemetry stopped; the executor watches each vehicle's silence itself. DDS
   matches a writer and a reader only if offered period <= requested period, so
     telemetry_writer offers    100 ms (the plant publishes at >= 10 Hz wall clock),
     telemetry_reader requests  250 ms (lost telemetry noticed within 2.5 periods of 100 ms).

@@ -235,8 +235,9 @@ TEST(EndToEnd, BadTelemetrySchedulesAndStatusesAreDroppedLoggedAndCounted) {
   t.vehicle_id(std::string(70, 'v'));
   batch.samples({t});
   ASSERT_TRUE(telemetry.Write(BatchPayload(batch), "sc-a"));
-  const std::string long_id = "dropped an invalid sample on retarget/telemetry (vehicle '" + std::string(70, 'v') +
-                              "'): vehicle id is 70 characters long; at most 64 are allowed (the DDS key bound) (2 "
+  // (The log shows an id of at most 64 characters.)
+  const std::string long_id = "dropped an invalid sample on retarget/telemetry (vehicle '" + std::string(64, 'v') +
+                              "...'): vehicle id is 70 characters long; at most 64 are allowed (the DDS key bound) (2 "
                               "invalid so far)";
   EXPECT_TRUE(WaitForStderr(system.executor(), "executor: " + long_id, 10s)) << system.Describe();
 

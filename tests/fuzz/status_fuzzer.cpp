@@ -40,7 +40,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   executor::Executor executor(vehicles, executor::ExecutorOptions{});
   const double now = 1000.0;
   if (m->source() == msg::StatusSource::SOURCE_PLANNER) {
-    if (m->state() == msg::RetargetState::RECEIVED) executor.NoteAdmission(m->vehicle_id().to_string(), m->admission_seq(), m->request_id());
+    if (m->admission_seq() != 0) executor.NoteAdmission(m->vehicle_id().to_string(), m->admission_seq(), m->request_id());
     if (const std::optional<lifecycle::State> state = FromMessageState(m->state())) {
       executor::PlannerStatus p;
       p.vehicle_id = m->vehicle_id().to_string();

@@ -1951,10 +1951,11 @@ const KnownFailure* Known(std::uint64_t seed) {
   return nullptr;
 }
 
-// Seeds beyond the default range that once failed, run in every build (each is a few ms):
-// 8312 (diagnosis F: the newest admission known after an executor restart only from its PLANNED
-// status, an older schedule started first), 2821 and 8470 (a newer admission known from a
-// PLANNED or final status while an older request flew on). Found by RETARGET_SIM_SEEDS=10000.
+// Seeds that once failed, run in every build (each is a few ms): 8312 (diagnosis F: the newest
+// admission known after an executor restart only from its PLANNED status, an older schedule
+// started first), 2821 and 8470 (a newer admission known from a PLANNED or final status while
+// an older request flew on), found by RETARGET_SIM_SEEDS=10000; 5285 and 7558 failed in
+// earlier versions (classes F and H).
 TEST(LifecycleSimulation, SeedsThatOnceFailed) {
   for (const std::uint64_t seed : {8312u, 2821u, 8470u, 5285u, 7558u}) {
     const Result r = Simulation(seed, false).Run();

@@ -127,6 +127,22 @@ TEST(Bounds, CommandAndScheduleProblems) {
   EXPECT_EQ(SampleProblem(s), "final_time must be finite and >= 0");
 }
 
+TEST(Bounds, ATelemetryBatchIsCheckedAsAWholeThenSampleBySample) {
+  msg::TelemetryBatch b;
+  b.group_id("sc-a");
+  b.samples(std::vector<msg::Telemetry>(kMaxTelemetryBatch));
+  EXPECT_EQ(SampleProblem(b), "");  // the samples are the reader's to check, one by one
+  b.samples(std::vector<msg::Telemetry>(kMaxTelemetryBatch + 1));
+  EXPECT_EQ(SampleProblem(b), "65 telemetry samples in a batch, more than the IDL bound of 64");
+  b.samples({});
+  b.group_id("sc a");
+  EXPECT_EQ(SampleProblem(b),
+            "group id character 3 is not allowed: use printable ASCII without spaces (letters, digits, - _ . /)");
+  msg::Telemetry t;
+  t.vehicle_id(std::string(kMaxVehicleIdLength + 1, 'v'));  // an unbounded string: not cut
+  EXPECT_EQ(SampleProblem(t), "vehicle id is 65 characters long; at most 64 are allowed (the DDS key bound)");
+}
+
 TEST(Bounds, CommandProblemsCarryThePlantsRefusalKind) {
   using R = msg::CommandRefusal;
   msg::TorqueCommand c;

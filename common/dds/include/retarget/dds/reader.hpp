@@ -183,9 +183,20 @@ class Reader {
       std::lock_guard<std::mutex> lock(log_mutex);
       if (logged_invalid != 0 && now - last_invalid_log < kInvalidLogInterval) return;
       log::Warn("dropped an invalid sample on {} (vehicle '{}'): {} ({} invalid so far)", topic,
-                std::string(sample.vehicle_id()), problem, count);
+                Shown(std::string(sample.vehicle_id())), problem, count);
       last_invalid_log = now;
       logged_invalid = count;
+    }
+
+    // An id as the log shows it: at most kMaxVehicleIdLength characters (then "..."), control
+    // and non-ASCII bytes as '?' (a telemetry sample's id is unbounded and comes from outside).
+    static std::string Shown(std::string id) {
+      if (id.size() > kMaxVehicleIdLength) id = id.substr(0, kMaxVehicleIdLength) + "...";
+      for (char& c : id) {
+        const unsigned char u = static_cast<unsigned char>(c);
+        if (u < 0x20 || u >= 0x7f) c = '?';
+      }
+      return id;
     }
 
     void NoteInstance(const eprosima::fastdds::dds::InstanceHandle_t& handle, const std::string& vehicle_id) {

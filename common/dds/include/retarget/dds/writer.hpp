@@ -82,7 +82,6 @@ class Writer {
     }
   }
 
-  /// Readers matched now (compatible QoS, discovered).
   /// Telemetry only: writes the `count` samples at `samples` as one batch of group `group_id`
   /// (one DDS sample, keyed by the group: the plant writes one per group of vehicles and
   /// instant). Refused (false, logged) beyond kMaxTelemetryBatch samples or with an id out of
@@ -101,6 +100,7 @@ class Writer {
     return core_->Write(&batch);
   }
 
+  /// Readers matched now (compatible QoS, discovered).
   int MatchedReaders() const { return core_->MatchedReaders(); }
 
   /// Waits until at least `count` readers are matched; false on timeout.

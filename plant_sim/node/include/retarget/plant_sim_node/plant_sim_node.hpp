@@ -78,8 +78,8 @@ struct NodeTimings {
   std::uint64_t steps = 0;   ///< sample instants published
 };
 
-/// The plant_sim node: one PlantSimulation, one command reader, a telemetry writer per vehicle
-/// and a status writer.
+/// The plant_sim node: one PlantSimulation, one command reader, a telemetry writer per group of
+/// telemetry.group_size vehicles and a status writer.
 class PlantSimNode {
  public:
   /// Builds every vehicle of `fleet` at its initial state and the DDS entities. Each
@@ -179,10 +179,10 @@ class PlantSimNode {
 
   // The publisher thread writes the telemetry of one sample instant while the simulation
   // thread computes the next: the loop takes max(simulation, writes) per instant, not their
-  // sum (each Write is a datagram per matched reader: at 1,000 vehicles the largest term,
-  // retarget_bench_plant_sim_scale). The samples are filled on the simulation thread, so
-  // their content is that instant's; one thread writes them, in vehicle order, to each
-  // vehicle's own writer as before. At most one instant waits while another is written:
+  // sum (each write is a datagram per matched reader: with one per vehicle the largest term at
+  // 1,000 vehicles, retarget_bench_plant_sim_scale). The samples are filled on the simulation
+  // thread, so their content is that instant's; one thread writes them, in vehicle order, as
+  // one batch per group to the group's writer. At most one instant waits while another is written:
   // the simulation thread waits (publish_wait_s) rather than queueing more.
   struct Batch {
     std::vector<msg::Telemetry> messages;
