@@ -435,8 +435,7 @@ Outputs Executor::FollowPlannerStatus(const PlannerStatus& p, double wall_time) 
     return out;
   }
   if (track.execution && track.execution->request_id == p.request_id) return out;
-  NoteAdmission(p.vehicle_id, p.admission_seq, p.request_id);
-  if (p.admission_seq < track.newest_seq) {
+  if (p.admission_seq < track.newest_seq) {  // (its admission was noted above)
     out.statuses.push_back(NotFlown(p.vehicle_id, track, p.request_id, p.admission_seq, 0.0));
     SyncJournal();
     return out;

@@ -121,14 +121,20 @@ TEST(PlantSimulationTest, HoldingTorqueBreachBetweenSamplesIsReportedOnce) {
   EXPECT_NEAR(second.holding_torque[0], -0.375 * std::sin(x3) * x4 * x4, 1e-12);
 }
 
+// A hold for sc-a (command `command_id`), nothing else set.
+Command HoldA(std::uint64_t command_id) {
+  Command hold;
+  hold.vehicle_id = "sc-a";
+  hold.command_id = command_id;
+  hold.hold = true;
+  return hold;
+}
+
 TEST(PlantSimulationTest, HoldKeepsThePreviousTargetWhenItCarriesNone) {
   PlantSimulation plant = PaperFleet();
   ASSERT_TRUE(plant.HandleCommand(SlewA(0.0), 0.0).accepted());
   plant.AdvanceTo(1.0);
-  Command hold;
-  hold.vehicle_id = "sc-a";
-  hold.command_id = 12;
-  hold.hold = true;
+  Command hold = HoldA(12);
   hold.target = core::Target{std::numeric_limits<double>::quiet_NaN(), 0.0};
   const CommandOutcome outcome = plant.HandleCommand(hold, 1.0);
   EXPECT_TRUE(outcome.accepted()) << outcome.reason;
@@ -143,10 +149,7 @@ TEST(PlantSimulationTest, HoldIgnoresTheSegmentsItCarriesAndSaysSo) {
   PlantSimulation plant = PaperFleet();
   ASSERT_TRUE(plant.HandleCommand(SlewA(0.0), 0.0).accepted());
   plant.AdvanceTo(0.5);
-  Command hold;
-  hold.vehicle_id = "sc-a";
-  hold.command_id = 13;
-  hold.hold = true;
+  Command hold = HoldA(13);
   hold.segments = {Segment{0.6, 0.9, 1.0, 0.0}, Segment{0.7, 1.2, 3.0, 0.0}};  // overlapping, beyond the limit
   const CommandOutcome outcome = plant.HandleCommand(hold, 0.5);
   EXPECT_TRUE(outcome.accepted()) << outcome.reason;

@@ -179,11 +179,16 @@ class Reader {
         on_invalid(sample, problem);
         return;
       }
+      LogDropped("sample", " (vehicle '" + Shown(std::string(sample.vehicle_id())) + "')", problem, count);
+    }
+
+    // "dropped an invalid <what> on <topic><where>: <problem> (<count> invalid so far)": the
+    // first at once, later ones at most once per kInvalidLogInterval.
+    void LogDropped(const char* what, const std::string& where, const std::string& problem, std::uint64_t count) {
       const auto now = std::chrono::steady_clock::now();
       std::lock_guard<std::mutex> lock(log_mutex);
       if (logged_invalid != 0 && now - last_invalid_log < kInvalidLogInterval) return;
-      log::Warn("dropped an invalid sample on {} (vehicle '{}'): {} ({} invalid so far)", topic,
-                Shown(std::string(sample.vehicle_id())), problem, count);
+      log::Warn("dropped an invalid {} on {}{}: {} ({} invalid so far)", what, topic, where, problem, count);
       last_invalid_log = now;
       logged_invalid = count;
     }
@@ -264,15 +269,7 @@ class Reader {
 
     // A batch refused as a whole (its group id, its size): counted once, logged like an
     // invalid sample (on_invalid takes samples, not batches).
-    void InvalidBatch(const std::string& problem) {
-      const std::uint64_t count = invalid.fetch_add(1) + 1;
-      const auto now = std::chrono::steady_clock::now();
-      std::lock_guard<std::mutex> lock(log_mutex);
-      if (logged_invalid != 0 && now - last_invalid_log < kInvalidLogInterval) return;
-      log::Warn("dropped an invalid batch on {}: {} ({} invalid so far)", topic, problem, count);
-      last_invalid_log = now;
-      logged_invalid = count;
-    }
+    void InvalidBatch(const std::string& problem) { LogDropped("batch", "", problem, invalid.fetch_add(1) + 1); }
 
     BlockingQueue<T> queue;
     std::function<void(const T&)> on_sample;
