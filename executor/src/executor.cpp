@@ -289,6 +289,7 @@ Outputs Executor::Recover(double wall_time) {
       e.confirmed = true;  // sent before the restart; the plant's report on it may be gone
       e.predicted_time = -std::numeric_limits<double>::infinity();
       e.last_telemetry_wall = wall_time;
+      e.heard = false;
       track.newest_seq = std::max(track.newest_seq, e.seq);
       if (track.newest_seq == e.seq) track.newest_request_id = e.request_id;
       out.statuses.push_back(MakeStatus(id, e, RequestState::kExecuting,
@@ -784,6 +785,7 @@ Outputs Executor::FollowTelemetry(const TelemetrySample& sample, double wall_tim
     return Start(track, schedule, wall_time);
   }
   e.last_telemetry_wall = wall_time;
+  e.heard = true;
   e.last_pointing_error = core::PointingError(e.target, sample.state);
   if (e.pending_replan || sample.sim_time < e.predicted_time) return {};
 
@@ -864,6 +866,17 @@ Outputs Executor::Tick(double wall_time) {
       continue;
     }
     const double silent = wall_time - e.last_telemetry_wall;
+    if (!e.heard) {
+      // Adopted after a restart, the vehicle not heard yet: this executor may not have
+      // discovered the plant yet (e2e.lifecycle under two CPU burners: aborted 0.126 s after
+      // adoption, "no plant on the bus", while the plant flew on).
+      if (silent > options_.first_telemetry_timeout_s) {
+        out.Append(Abort(id, track, "no telemetry from vehicle " + id + " within " +
+                                        Fmt(options_.first_telemetry_timeout_s, 3) +
+                                        " s of adopting its manoeuvre after a restart: is plant_sim running on this domain?"));
+      }
+      continue;
+    }
     if (silent > options_.telemetry_timeout_s && !plant_present_) {
       out.Append(Abort(id, track, "telemetry lost: no sample for " + Fmt(silent, 3) + " s (limit " +
                                       Fmt(options_.telemetry_timeout_s, 3) + " s) and no plant on the bus"));

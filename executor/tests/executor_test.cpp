@@ -586,6 +586,34 @@ TEST(Executor, RestartAdoptsTheManoeuvreInFlightAndRemembersFinishedRequests) {
   EXPECT_GT(started.commands[0].command_id, command.command_id);
 }
 
+// A restarted executor may take longer than the telemetry-loss limits to discover the plant:
+// an adopted manoeuvre waits first_telemetry_timeout_s for its first sample, not 0.125 s.
+TEST(Executor, AnAdoptedManoeuvreWaitsForItsFirstSampleAsLongAsANewOne) {
+  journal::MemoryJournal journal;
+  FakePlant plant;
+  {
+    Executor ex({{"sc-a", ModelA()}}, Options(), &journal);
+    ex.Recover(0.0);
+    ex.OnTelemetry(plant.Step(0.01), 0.0);
+    Schedule s = BangBangA(1, kPi / 2);
+    s.admission_seq = 1;
+    Fly(ex, plant, ex.OnSchedule(s, 0.0).commands.at(0));
+    ex.OnTelemetry(plant.Step(0.01), 0.01);
+    journal.Crash();
+  }
+  Executor again({{"sc-a", ModelA()}}, Options(), &journal);
+  again.Recover(10.0);
+  ASSERT_EQ(again.ExecutingRequest("sc-a"), 1u);
+  again.SetPlantPresent(false);  // not discovered yet
+  EXPECT_TRUE(again.Tick(10.0 + Options().telemetry_lost_timeout_s + 0.1).statuses.empty());
+  EXPECT_EQ(again.ExecutingRequest("sc-a"), 1u);
+  const Outputs out = again.Tick(10.0 + Options().first_telemetry_timeout_s + 0.1);
+  ASSERT_EQ(out.statuses.size(), 1u);
+  EXPECT_EQ(out.statuses[0].state, RequestState::kAborted);
+  EXPECT_NE(out.statuses[0].reason.find("of adopting its manoeuvre after a restart"), std::string::npos)
+      << out.statuses[0].reason;
+}
+
 TEST(Executor, FinishedRecordsAreBounded) {
   ExecutorOptions o = Options();
   o.records_per_vehicle = 16;

@@ -281,6 +281,10 @@ class Executor {
     std::optional<std::uint64_t> pending_replan;  // re-plan id awaited
     double pending_since_wall = 0.0;
     double last_telemetry_wall = 0.0;
+    // false for a manoeuvre adopted after a restart until this incarnation hears the vehicle:
+    // until then its silence is judged by first_telemetry_timeout_s (discovery of the plant,
+    // slow under load), not by the telemetry-loss limits.
+    bool heard = true;
     double last_pointing_error = 0.0;
     std::optional<Schedule> awaiting_telemetry;  // schedule held until the vehicle's first telemetry
     double awaiting_since_wall = 0.0;
