@@ -1,0 +1,99 @@
+// Identification of a vehicle's inertial parameters in flight, from telemetry and the torques
+// applied (issue 13).
+//
+// The equations of motion are linear in the inertias and torque limits. Written in momentum
+// form, Lagrange's equations d/dt(dT/dq') - dT/dq = Q integrate between two telemetry samples
+// a, b into equations without any acceleration, so noisy rates are never differentiated:
+//
+//   p(b) - p(a) - int_a^b dT/dq dt = int_a^b Q dt,     p = M(theta2) q' (the joints' momenta)
+//
+//   row 1 (shoulder): d(q1'+q2') I2 + d(q1') I3 + d(2 c q1' + c q2') I4 - (1-alpha) U2 T2 = U1 T1
+//   row 2 (elbow):    d(q1'+q2') I2 + [d(c q1') + int s (q1'^2 + q1' q2') dt] I4 - U2 T2 = 0
+//
+// with d(.) the change from a to b, c, s = cos, sin theta2 and Uk = int u_k dt, computed
+// exactly from the piecewise-constant torques. Only one integral needs quadrature: the
+// trapezoidal rule over the two samples, corrected by that rule's error on the trajectory of
+// the best vehicle known. Motion fixes the parameters only up to one common
+// scale (inertias and torques scale together, time does not change), so the shoulder's torque
+// limit T1 is held at the model's value and the rest is estimated relative to it: a weak
+// shoulder shows up as every inertia larger and T2 larger by the same factor, which is the same
+// vehicle as far as motion (and so the minimum-time plan) is concerned.
+//
+// Models C and D estimate theta = (I2, I3, I4, T2). Model A (elbow locked) has one inertia
+// about the shoulder, J = I3 + I2 + 2 I4 cos theta2, and model B (shoulder locked) one about
+// the elbow, I2: each estimates that inertia and scales all four of the model's inertias by
+// its ratio to the model's (the only thing its motion can tell).
+//
+// The estimate is ordinary least squares over every window added (normal equations
+// accumulated, so memory does not grow), with the parameters' standard deviations from the
+// residual variance: sigma^2 (A^T A)^-1.
+#pragma once
+
+#include "retarget/core/dynamics.hpp"
+#include "retarget/core/propagate.hpp"
+
+#include <Eigen/Core>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace retarget::core {
+
+/// What the identifier knows about the vehicle it watches.
+struct VehicleEstimate {
+  Vehicle vehicle;  ///< the model's vehicle with the identified parameters put in
+  /// Estimated relative standard deviation of each parameter estimated (C, D: I2, I3, I4, T2;
+  /// A: J; B: I2), and their largest.
+  std::vector<double> relative_std;
+  double max_relative_std = 0.0;
+  /// Largest relative difference of an estimated parameter from the model's.
+  double max_relative_change = 0.0;
+  int windows = 0;  ///< sample-to-sample windows used
+  /// One line: the parameters, their relative standard deviation and the windows.
+  std::string Describe() const;
+};
+
+class InertiaIdentifier {
+ public:
+  /// `model`: the vehicle the plan was made for (its model, T1 and the starting guess).
+  explicit InertiaIdentifier(const Vehicle& model);
+
+  /// A telemetry sample at time t (same clock as the segments). The window from the previous
+  /// sample to this one is used; `applied` must hold the torques the vehicle actually had over
+  /// that window (zero outside every segment). The first sample after construction or
+  /// Restart() only opens a window.
+  void Add(double t, const State& x, const std::vector<TorqueSegment>& applied);
+  /// Forgets the previous sample (the torques since it are not known): the next sample only
+  /// opens a window. What was learnt stays.
+  void Restart() { previous_.reset(); }
+
+  /// The estimate, once the parameters are determined (enough windows, a well-conditioned
+  /// system and a valid vehicle); nullopt before.
+  std::optional<VehicleEstimate> Estimate() const;
+
+  const Vehicle& model() const { return model_; }
+  int windows() const { return windows_; }
+
+  /// Exact integral of each control over [a, b] under `segments`.
+  static Control IntegratedControl(const std::vector<TorqueSegment>& segments, double a, double b);
+
+ private:
+  struct Sample {
+    double t;
+    State x;
+  };
+  int Parameters() const;
+  void AddRow(const Eigen::Vector4d& a, double b);
+
+  Vehicle model_;
+  Vehicle flown_;  // the vehicle whose trajectory corrects the quadrature: the latest estimate
+  std::optional<Sample> previous_;
+  Eigen::Matrix4d normal_ = Eigen::Matrix4d::Zero();  // A^T A (top-left Parameters() block used)
+  Eigen::Vector4d rhs_ = Eigen::Vector4d::Zero();     // A^T b
+  double bb_ = 0.0;                                   // b^T b
+  int rows_ = 0;
+  int windows_ = 0;
+};
+
+}  // namespace retarget::core

@@ -1,0 +1,167 @@
+#include "retarget/core/identification.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+
+namespace retarget::core {
+
+InertiaIdentifier::InertiaIdentifier(const Vehicle& model) : model_(model), flown_(model) {}
+
+int InertiaIdentifier::Parameters() const {
+  return model_.model == Model::A || model_.model == Model::B ? 1 : 4;
+}
+
+Control InertiaIdentifier::IntegratedControl(const std::vector<TorqueSegment>& segments, double a, double b) {
+  Control total = Control::Zero();
+  for (const TorqueSegment& s : segments) {
+    const double lo = std::max(a, s.start_time);
+    const double hi = std::min(b, s.end_time);
+    if (hi > lo) total += (hi - lo) * Control(s.u1, s.u2);
+  }
+  return total;
+}
+
+void InertiaIdentifier::AddRow(const Eigen::Vector4d& a, double b) {
+  normal_ += a * a.transpose();
+  rhs_ += a * b;
+  bb_ += b * b;
+  rows_ += 1;
+}
+
+void InertiaIdentifier::Add(double t, const State& x, const std::vector<TorqueSegment>& applied) {
+  if (!x.allFinite() || !std::isfinite(t)) {
+    previous_.reset();
+    return;
+  }
+  if (!previous_ || t <= previous_->t) {
+    previous_ = Sample{t, x};
+    return;
+  }
+  const State& xa = previous_->x;
+  const double ta = previous_->t;
+  const Control U = IntegratedControl(applied, ta, t);
+  const double T1 = model_.torque_limit_1;
+  const double T2 = model_.torque_limit_2;
+  switch (model_.model) {
+    case Model::A: {
+      // J q1'' = T1 u1, J = I3 + I2 + 2 I4 cos theta2 (theta2 locked).
+      AddRow(Eigen::Vector4d(x(1) - xa(1), 0, 0, 0), T1 * U(0));
+      break;
+    }
+    case Model::B: {
+      // I2 q2'' = T2 u2 (link 1 held, so q1' = 0).
+      AddRow(Eigen::Vector4d(x(3) - xa(3), 0, 0, 0), T2 * U(1));
+      break;
+    }
+    case Model::C:
+    case Model::D: {
+      const double alpha = model_.Alpha();
+      const double ca = std::cos(xa(2)), cb = std::cos(x(2));
+      const double d_sum = (x(1) + x(3)) - (xa(1) + xa(3));
+      const double d_q1 = x(1) - xa(1);
+      const double d_row1_i4 = (2 * cb * x(1) + cb * x(3)) - (2 * ca * xa(1) + ca * xa(3));
+      // int s (q1'^2 + q1' q2') dt: the trapezoidal rule on the two samples, corrected by the
+      // rule's error on the trajectory of the best vehicle known (the model's, then the
+      // latest estimate's) over the window: its curvature of the integrand is nearly the true
+      // one, so this cancels most of the rule's h^2 error (at 20 samples per time unit and a
+      // model 10 % wrong, the bias fell from ~3e-3 to ~3e-4).
+      auto f = [](const State& s) { return std::sin(s(2)) * (s(1) * s(1) + s(1) * s(3)); };
+      const double h = t - ta;
+      const double trapezoid = 0.5 * h * (f(xa) + f(x));
+      constexpr int kPieces = 4;  // composite Simpson on the model's trajectory
+      double simpson = f(xa);
+      State xm = xa;
+      for (int k = 1; k <= kPieces; ++k) {
+        xm = Propagate(flown_, xm, ta + h * (k - 1) / kPieces, ta + h * k / kPieces, applied, h / kPieces);
+        simpson += (k == kPieces ? 1.0 : (k % 2 == 1 ? 4.0 : 2.0)) * f(xm);
+      }
+      simpson *= h / (3.0 * kPieces);
+      const double model_trapezoid = 0.5 * h * (f(xa) + f(xm));
+      const double integral = trapezoid + (simpson - model_trapezoid);
+      const double d_row2_i4 = (cb * x(1) - ca * xa(1)) + integral;
+      // Unknowns (I2, I3, I4, T2); T1 is the scale.
+      AddRow(Eigen::Vector4d(d_sum, d_q1, d_row1_i4, -(1.0 - alpha) * U(1)), T1 * U(0));
+      AddRow(Eigen::Vector4d(d_sum, 0.0, d_row2_i4, -U(1)), 0.0);
+      break;
+    }
+  }
+  (void)T2;
+  windows_ += 1;
+  previous_ = Sample{t, x};
+  // The next windows' quadrature correction flies the best vehicle known.
+  if (const auto est = Estimate()) flown_ = est->vehicle;
+}
+
+std::optional<VehicleEstimate> InertiaIdentifier::Estimate() const {
+  const int p = Parameters();
+  // At least twice as many equations as unknowns before the residual says anything.
+  if (rows_ < 2 * p + 2) return std::nullopt;
+  const Eigen::MatrixXd n = normal_.topLeftCorner(p, p);
+  const Eigen::VectorXd r = rhs_.head(p);
+  // Refuse a rank-deficient system (a motion that has not excited every parameter yet): the
+  // smallest eigenvalue relative to the largest.
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(n);
+  const double largest = eig.eigenvalues().maxCoeff();
+  if (!(largest > 0.0) || eig.eigenvalues().minCoeff() < 1e-12 * largest) return std::nullopt;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(n);
+  const Eigen::VectorXd theta = ldlt.solve(r);
+  if (!theta.allFinite()) return std::nullopt;
+  // Residual sum of squares b^T b - 2 theta^T r + theta^T N theta (>= 0 up to rounding).
+  const double rss = std::max(0.0, bb_ - 2.0 * theta.dot(r) + theta.dot(n * theta));
+  const double sigma2 = rss / std::max(1, rows_ - p);
+  const Eigen::MatrixXd covariance = sigma2 * ldlt.solve(Eigen::MatrixXd::Identity(p, p));
+
+  VehicleEstimate est;
+  est.vehicle = model_;
+  est.windows = windows_;
+  Eigen::VectorXd nominal(p);
+  MassProperties& m = est.vehicle.mass;
+  if (p == 1) {
+    const double scale_of = model_.model == Model::A
+                                ? model_.mass.I3 + model_.mass.I2 + 2 * model_.mass.I4 * std::cos(previous_ ? previous_->x(2) : 0.0)
+                                : model_.mass.I2;
+    nominal(0) = scale_of;
+    if (!(theta(0) > 0.0)) return std::nullopt;
+    const double k = theta(0) / scale_of;
+    m.I1 *= k;
+    m.I2 *= k;
+    m.I3 *= k;
+    m.I4 *= k;
+  } else {
+    nominal << model_.mass.I2, model_.mass.I3, model_.mass.I4, model_.torque_limit_2;
+    m.I2 = theta(0);
+    m.I3 = theta(1);
+    m.I4 = theta(2);
+    est.vehicle.torque_limit_2 = theta(3);
+    // I1 does not enter the motion (only I3 = I1 + m2 L1^2 does): keep its share of I3.
+    m.I1 = model_.mass.I1 * theta(1) / model_.mass.I3;
+  }
+  try {
+    est.vehicle.Validate();
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  for (int i = 0; i < p; ++i) {
+    const double rel = std::sqrt(std::max(0.0, covariance(i, i))) / std::abs(theta(i));
+    est.relative_std.push_back(rel);
+    est.max_relative_std = std::max(est.max_relative_std, rel);
+    est.max_relative_change = std::max(est.max_relative_change, std::abs(theta(i) - nominal(i)) / std::abs(nominal(i)));
+  }
+  return est;
+}
+
+std::string VehicleEstimate::Describe() const {
+  char text[320];
+  std::snprintf(text, sizeof text,
+                "I1 %.6g, I2 %.6g, I3 %.6g, I4 %.6g, T1 %.6g, T2 %.6g (relative std <= %.2g, %d windows)",
+                vehicle.mass.I1, vehicle.mass.I2, vehicle.mass.I3, vehicle.mass.I4, vehicle.torque_limit_1,
+                vehicle.torque_limit_2, max_relative_std, windows);
+  return text;
+}
+
+}  // namespace retarget::core
