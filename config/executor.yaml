@@ -26,6 +26,16 @@ completion:
   pointing_tolerance_rad: 1.0e-4
   rate_tolerance: 1.0e-4
   settle_time: 0.05
+# Identify the vehicle in flight (inertias and torque limits, from telemetry and the torques
+# applied) and re-plan once for it when a confident estimate differs from the plan's vehicle.
+identification:
+  enabled: true
+  # Confident when every parameter's relative standard deviation is below this.
+  max_relative_std: 2.0e-3
+  # Re-plan for the identified vehicle when it differs from the plan's by more than this.
+  min_relative_change: 5.0e-3
+  # While identifying, a drift re-plan waits until the drift is this many times its tolerance.
+  drift_allowance: 10.0
 # Abort when an executing vehicle's telemetry is silent this long and no plant is on the bus
 # (its DDS lease expired): 2.5 periods of the plant's telemetry in wall time (20 Hz at
 # real-time factor 1 gives 0.05 s periods).

@@ -112,6 +112,21 @@ const SettingsScheme& ExecutorScheme() {
           .Number("completion.settle_time", 0.05, AtLeast(0), AtMost(1e3), "time unit",
                   "Time allowed after the last torque to meet the completion tolerances before re-planning "
                   "(or aborting).")
+          .Bool("identification.enabled", true,
+                "Identify the vehicle's inertias and torque limits in flight from telemetry and the torques "
+                "applied (core/identification.hpp), and re-plan once for the identified vehicle when it is "
+                "confidently different from the plan's, instead of chasing drift.")
+          .Number("identification.max_relative_std", 2e-3, Above(0), AtMost(1), "",
+                  "The estimate is confident when every parameter's estimated relative standard deviation is "
+                  "below this.")
+          .Number("identification.min_relative_change", 5e-3, Above(0), AtMost(10), "",
+                  "Re-plan for the identified vehicle when a confident estimate differs from the vehicle the "
+                  "current plan was made for by more than this (relative, and by more than 3 standard "
+                  "deviations). Smaller re-plans for smaller errors (each re-plan costs a lead time).")
+          .Number("identification.drift_allowance", 10.0, AtLeast(1), AtMost(1e6), "",
+                  "While the vehicle is being identified (no confident estimate yet), a drift re-plan waits until "
+                  "the drift exceeds this many times the drift tolerances: the identified re-plan then corrects "
+                  "the drift and its cause together. 1 = never waits.")
           .Number("telemetry_timeout_s", 0.125, Above(0), AtMost(3600), "s",
                   "Abort when an executing vehicle's telemetry is silent this long and no plant is on the bus "
                   "(its DDS lease expired): 2.5 periods of the plant's 20 Hz telemetry at real-time factor 1.")

@@ -26,11 +26,11 @@ Control InertiaIdentifier::IntegratedControl(const std::vector<TorqueSegment>& s
   return total;
 }
 
-void InertiaIdentifier::AddRow(const Eigen::Vector4d& a, double b) {
+void InertiaIdentifier::AddRow(Window& w, const Eigen::Vector4d& a, double b) {
   normal_ += a * a.transpose();
   rhs_ += a * b;
-  bb_ += b * b;
   rows_ += 1;
+  w.rows[w.row_count++] = Row{a, b};
 }
 
 void InertiaIdentifier::Add(double t, const State& x, const std::vector<TorqueSegment>& applied) {
@@ -42,20 +42,46 @@ void InertiaIdentifier::Add(double t, const State& x, const std::vector<TorqueSe
     previous_ = Sample{t, x};
     return;
   }
-  const State& xa = previous_->x;
-  const double ta = previous_->t;
-  const Control U = IntegratedControl(applied, ta, t);
+  Window w{previous_->t, t, previous_->x, x, {}};
+  for (const TorqueSegment& g : applied) {  // the torques of the window only
+    if (g.end_time > w.ta && g.start_time < w.tb) {
+      w.applied.push_back({std::max(g.start_time, w.ta), std::min(g.end_time, w.tb), g.u1, g.u2});
+    }
+  }
+  AddRows(w);
+  windows_ += 1;
+  previous_ = Sample{t, x};
+  stored_.push_back(std::move(w));
+  if (stored_.size() > kMaxStoredWindows) stored_.pop_front();
+  // The quadrature correction flies the best vehicle known: when the estimate has moved away
+  // from the one the rows were made with, make them again with it (a model 10 % wrong leaves
+  // a bias of ~1e-2 of the rule's error; an estimate within 1e-3, ~1e-5 of it).
+  if (const auto est = Estimate(); est && RelativeDifference(est->vehicle, flown_) > kRebuildChange) {
+    flown_ = est->vehicle;
+    normal_.setZero();
+    rhs_.setZero();
+    rows_ = 0;
+    for (Window& old : stored_) AddRows(old);
+  }
+}
+
+void InertiaIdentifier::AddRows(Window& w) {
+  w.row_count = 0;
+  const State& xa = w.xa;
+  const State& x = w.xb;
+  const double ta = w.ta, t = w.tb;
+  const Control U = IntegratedControl(w.applied, ta, t);
   const double T1 = model_.torque_limit_1;
   const double T2 = model_.torque_limit_2;
   switch (model_.model) {
     case Model::A: {
       // J q1'' = T1 u1, J = I3 + I2 + 2 I4 cos theta2 (theta2 locked).
-      AddRow(Eigen::Vector4d(x(1) - xa(1), 0, 0, 0), T1 * U(0));
+      AddRow(w, Eigen::Vector4d(x(1) - xa(1), 0, 0, 0), T1 * U(0));
       break;
     }
     case Model::B: {
       // I2 q2'' = T2 u2 (link 1 held, so q1' = 0).
-      AddRow(Eigen::Vector4d(x(3) - xa(3), 0, 0, 0), T2 * U(1));
+      AddRow(w, Eigen::Vector4d(x(3) - xa(3), 0, 0, 0), T2 * U(1));
       break;
     }
     case Model::C:
@@ -66,41 +92,45 @@ void InertiaIdentifier::Add(double t, const State& x, const std::vector<TorqueSe
       const double d_q1 = x(1) - xa(1);
       const double d_row1_i4 = (2 * cb * x(1) + cb * x(3)) - (2 * ca * xa(1) + ca * xa(3));
       // int s (q1'^2 + q1' q2') dt: the trapezoidal rule on the two samples, corrected by the
-      // rule's error on the trajectory of the best vehicle known (the model's, then the
-      // latest estimate's) over the window: its curvature of the integrand is nearly the true
-      // one, so this cancels most of the rule's h^2 error (at 20 samples per time unit and a
-      // model 10 % wrong, the bias fell from ~3e-3 to ~3e-4).
+      // rule's error on the trajectory of the best vehicle known over the window (composite
+      // Simpson on it): that trajectory's integrand curves nearly as the true one does, so
+      // the correction cancels most of the rule's h^2 error.
       auto f = [](const State& s) { return std::sin(s(2)) * (s(1) * s(1) + s(1) * s(3)); };
       const double h = t - ta;
       const double trapezoid = 0.5 * h * (f(xa) + f(x));
-      constexpr int kPieces = 4;  // composite Simpson on the model's trajectory
-      double simpson = f(xa);
-      State xm = xa;
-      for (int k = 1; k <= kPieces; ++k) {
-        xm = Propagate(flown_, xm, ta + h * (k - 1) / kPieces, ta + h * k / kPieces, applied, h / kPieces);
-        simpson += (k == kPieces ? 1.0 : (k % 2 == 1 ? 4.0 : 2.0)) * f(xm);
+      // Simpson's rule on each stretch of constant torque (the integrand has a kink at each
+      // switch, where Simpson's rule across it would be first order).
+      std::vector<double> breaks{ta};
+      for (const TorqueSegment& g : w.applied) {
+        for (double b : {g.start_time, g.end_time}) {
+          if (b > breaks.back() && b < t) breaks.push_back(b);
+        }
       }
-      simpson *= h / (3.0 * kPieces);
-      const double model_trapezoid = 0.5 * h * (f(xa) + f(xm));
-      const double integral = trapezoid + (simpson - model_trapezoid);
+      breaks.push_back(t);
+      double simpson = 0.0;
+      State xm = xa;
+      for (std::size_t k = 1; k < breaks.size(); ++k) {
+        const double a = breaks[k - 1], b = breaks[k], mid = 0.5 * (a + b);
+        const State x_mid = Propagate(flown_, xm, a, mid, w.applied, 0.5 * (b - a));
+        const State x_end = Propagate(flown_, x_mid, mid, b, w.applied, 0.5 * (b - a));
+        simpson += (b - a) / 6.0 * (f(xm) + 4.0 * f(x_mid) + f(x_end));
+        xm = x_end;
+      }
+      const double flown_trapezoid = 0.5 * h * (f(xa) + f(xm));
+      const double integral = trapezoid + (simpson - flown_trapezoid);
       const double d_row2_i4 = (cb * x(1) - ca * xa(1)) + integral;
       // Unknowns (I2, I3, I4, T2); T1 is the scale.
-      AddRow(Eigen::Vector4d(d_sum, d_q1, d_row1_i4, -(1.0 - alpha) * U(1)), T1 * U(0));
-      AddRow(Eigen::Vector4d(d_sum, 0.0, d_row2_i4, -U(1)), 0.0);
+      AddRow(w, Eigen::Vector4d(d_sum, d_q1, d_row1_i4, -(1.0 - alpha) * U(1)), T1 * U(0));
+      AddRow(w, Eigen::Vector4d(d_sum, 0.0, d_row2_i4, -U(1)), 0.0);
       break;
     }
   }
-  (void)T2;
-  windows_ += 1;
-  previous_ = Sample{t, x};
-  // The next windows' quadrature correction flies the best vehicle known.
-  if (const auto est = Estimate()) flown_ = est->vehicle;
 }
 
 std::optional<VehicleEstimate> InertiaIdentifier::Estimate() const {
   const int p = Parameters();
-  // At least twice as many equations as unknowns before the residual says anything.
-  if (rows_ < 2 * p + 2) return std::nullopt;
+  // Five equations per unknown at least, so the residual says something about the error.
+  if (rows_ < 5 * p) return std::nullopt;
   const Eigen::MatrixXd n = normal_.topLeftCorner(p, p);
   const Eigen::VectorXd r = rhs_.head(p);
   // Refuse a rank-deficient system (a motion that has not excited every parameter yet): the
@@ -111,9 +141,18 @@ std::optional<VehicleEstimate> InertiaIdentifier::Estimate() const {
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(n);
   const Eigen::VectorXd theta = ldlt.solve(r);
   if (!theta.allFinite()) return std::nullopt;
-  // Residual sum of squares b^T b - 2 theta^T r + theta^T N theta (>= 0 up to rounding).
-  const double rss = std::max(0.0, bb_ - 2.0 * theta.dot(r) + theta.dot(n * theta));
-  const double sigma2 = rss / std::max(1, rows_ - p);
+  // Residual variance from the rows themselves (the expanded form b^T b - 2 theta^T r +
+  // theta^T N theta cancels catastrophically when the fit is good: it read 0 on 5 windows).
+  double rss = 0.0;
+  int counted = 0;
+  for (const Window& w : stored_) {
+    for (int k = 0; k < w.row_count; ++k) {
+      const double e = w.rows[k].a.head(p).dot(theta) - w.rows[k].b;
+      rss += e * e;
+      ++counted;
+    }
+  }
+  const double sigma2 = rss / std::max(1, counted - p);
   const Eigen::MatrixXd covariance = sigma2 * ldlt.solve(Eigen::MatrixXd::Identity(p, p));
 
   VehicleEstimate est;
@@ -153,6 +192,17 @@ std::optional<VehicleEstimate> InertiaIdentifier::Estimate() const {
     est.max_relative_change = std::max(est.max_relative_change, std::abs(theta(i) - nominal(i)) / std::abs(nominal(i)));
   }
   return est;
+}
+
+double RelativeDifference(const Vehicle& a, const Vehicle& b) {
+  const double pa[] = {a.mass.I2, a.mass.I3, a.mass.I4, a.torque_limit_2};
+  const double pb[] = {b.mass.I2, b.mass.I3, b.mass.I4, b.torque_limit_2};
+  double worst = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    const double ra = pa[i] / a.torque_limit_1, rb = pb[i] / b.torque_limit_1;
+    worst = std::max(worst, std::abs(ra - rb) / std::abs(rb));
+  }
+  return worst;
 }
 
 std::string VehicleEstimate::Describe() const {

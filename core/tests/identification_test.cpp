@@ -79,9 +79,10 @@ TEST(InertiaIdentifier, ModelsCAndDRecoverEveryRatioToTheShoulderTorque) {
     const auto est = Identify(Wrong(model), Fly(truth, 0.05, 1.3));
     ASSERT_TRUE(est) << ModelName(model);
     const Vehicle& v = est->vehicle;
-    // 20 samples per time unit (the plant's default): the trapezoidal rule's residual bias
-    // is a few 1e-4 of each parameter (1e-2 of the model's error of 10 %).
-    auto near = [](double a, double b) { return std::abs(a - b) <= 1e-3 * std::abs(b); };
+    // 20 samples per time unit (the plant's default): each ratio to 3e-5 (it was 3e-3 with
+    // the bare trapezoidal rule, 1e-3 with the correction flown on the model alone, 2e-5
+    // with the rows made again on the estimate).
+    auto near = [](double a, double b) { return std::abs(a - b) <= 3e-5 * std::abs(b); };
     EXPECT_PRED2(near, PerT1(v.mass.I2, v), PerT1(truth.mass.I2, truth)) << ModelName(model);
     EXPECT_PRED2(near, PerT1(v.mass.I3, v), PerT1(truth.mass.I3, truth)) << ModelName(model);
     EXPECT_PRED2(near, PerT1(v.mass.I4, v), PerT1(truth.mass.I4, truth)) << ModelName(model);
@@ -103,8 +104,9 @@ TEST(InertiaIdentifier, TheIdentifiedVehicleFliesAsTheTrueOne) {
     const State by_estimate = Propagate(est->vehicle, mid, 0.3, 1.3, Torques(), 1e-4);
     const State by_model = Propagate(Wrong(model), mid, 0.3, 1.3, Torques(), 1e-4);
     // 100 samples per time unit: the estimate's residual bias moves a one-unit flight by
-    // ~1e-4 rad; the model's 10 % by ~1e-1.
-    EXPECT_LT((by_estimate - by_truth).cwiseAbs().maxCoeff(), 3e-4) << ModelName(model) << ": " << est->Describe();
+    // under 3e-7 rad (3e-6 with Simpson's rule across torque switches); the model's 10 % by
+    // ~1e-1.
+    EXPECT_LT((by_estimate - by_truth).cwiseAbs().maxCoeff(), 3e-7) << ModelName(model) << ": " << est->Describe();
     EXPECT_GT((by_model - by_truth).cwiseAbs().maxCoeff(), 1e-2) << ModelName(model);  // the model is wrong
   }
 }

@@ -78,6 +78,13 @@ bool ExecutorOptions::IsValid(std::string* error) const {
   if (!Positive(first_telemetry_timeout_s)) return fail("first_telemetry_timeout_s must be > 0");
   if (!Positive(schedule_timeout_s)) return fail("schedule_timeout_s must be > 0");
   if (records_per_vehicle < 8) return fail("retention.max_records must be >= 8");
+  if (!(Positive(identification_max_relative_std) && identification_max_relative_std <= 1)) {
+    return fail("identification.max_relative_std must be in (0, 1]");
+  }
+  if (!Positive(identification_min_relative_change)) return fail("identification.min_relative_change must be > 0");
+  if (!(std::isfinite(identification_drift_allowance) && identification_drift_allowance >= 1)) {
+    return fail("identification.drift_allowance must be >= 1");
+  }
   return true;
 }
 
@@ -357,6 +364,7 @@ StatusUpdate Executor::MakeStatus(const std::string& vehicle_id, const Execution
   s.planned_time = e.planned_time;
   s.pointing_error_rad = e.last_pointing_error;
   s.replan_count = e.replans;
+  s.identified = e.estimate;
   return s;
 }
 
@@ -630,6 +638,11 @@ Outputs Executor::RequestReplan(const std::string& vehicle_id, VehicleTrack& tra
   r.replaces_request_id = e.request_id;
   r.target = e.target;
   r.planning_lead_time = e.pending_replan_lead;
+  if (const std::optional<core::Vehicle> identified = Identified(track, e)) {
+    // Every re-plan is for the best vehicle known; the prediction of its plan follows it.
+    r.vehicle = e.estimate;
+    e.planned_for = *identified;
+  }
   out.replans.push_back(r);
   out.statuses.push_back(MakeStatus(vehicle_id, e, RequestState::kExecuting,
                                     "re-planning (" + std::to_string(e.replans) + "/" +
@@ -646,6 +659,65 @@ void Executor::OnPlantAcceptance(const std::string& vehicle_id, std::uint64_t co
   if (e.command_id != command_id) return;
   e.confirmed = true;
   e.from_rest.reset();  // it flies: a later refusal is not the first command's
+  // The torques the plant now flies: what it flew before, up to this command's first start
+  // (a hold's: its receipt), then this command's.
+  const double from = e.segments.empty() ? plant_sim_time : e.segments.front().start_time;
+  std::vector<core::TorqueSegment> applied;
+  for (const core::TorqueSegment& g : e.applied) {
+    if (g.start_time < from) applied.push_back({g.start_time, std::min(g.end_time, from), g.u1, g.u2});
+  }
+  applied.insert(applied.end(), e.segments.begin(), e.segments.end());
+  constexpr std::size_t kMaxApplied = 512;  // old segments are no longer in any window
+  if (applied.size() > kMaxApplied) applied.erase(applied.begin(), applied.end() - kMaxApplied);
+  e.applied = std::move(applied);
+  e.applied_command = command_id;
+}
+
+std::optional<core::Vehicle> Executor::Identified(const VehicleTrack& track, const Execution& e) const {
+  if (!options_.identification || !e.estimate) return std::nullopt;
+  // Within its own spread of the fleet file's vehicle, the estimate says nothing the fleet file
+  // does not (and an early estimate's error would only be flown in).
+  if (core::RelativeDifference(e.estimate->vehicle, track.vehicle) <= 3.0 * e.estimate->max_relative_std) {
+    return std::nullopt;
+  }
+  return e.estimate->vehicle;
+}
+
+std::optional<std::string> Executor::PredictedMiss(const VehicleTrack& track, Execution& e,
+                                                   const TelemetrySample& sample) {
+  const std::optional<core::Vehicle> identified = Identified(track, e);
+  if (!identified) return std::nullopt;
+  // A few times per time unit, and only while a re-plan can still take over before the end.
+  constexpr double kCheckPeriod = 0.05;
+  if (sample.sim_time - e.miss_checked_at < kCheckPeriod) return std::nullopt;
+  if (e.command_end_time - sample.sim_time < 1.25 * replan_lead_.Lead()) return std::nullopt;
+  e.miss_checked_at = sample.sim_time;
+  // Coarse RK4 steps: the error of a 1e-2 step over a unit-time manoeuvre is ~1e-9, far
+  // below the completion tolerances.
+  const core::State end = core::Propagate(*identified, sample.state, sample.sim_time, e.command_end_time,
+                                          e.segments, 1e-2);
+  const double error = std::abs(core::PointingError(e.target, end));
+  const double rate = std::max(std::abs(end(1)), std::abs(end(3)));
+  if (error <= 0.5 * options_.completion_pointing_tolerance_rad && rate <= 0.5 * options_.completion_rate_tolerance) {
+    return std::nullopt;
+  }
+  return "predicted to end " + Fmt(error, 3) + " rad off the target at rate " + Fmt(rate, 3) +
+         " under the identified vehicle (" + e.estimate->Describe() + ")";
+}
+
+bool Executor::Identify(const VehicleTrack& track, Execution& e, const TelemetrySample& sample) {
+  if (!options_.identification) return false;
+  if (!e.identifier) e.identifier.emplace(track.vehicle);
+  if (e.applied_command == 0 || e.applied_command != e.command_id) {
+    e.identifier->Restart();  // a command on its way: the torques from here on are not known
+    return false;
+  }
+  e.identifier->Add(sample.sim_time, sample.state, e.applied);
+  const auto estimate = e.identifier->Estimate();
+  if (!estimate || estimate->max_relative_std > options_.identification_max_relative_std) return false;
+  e.estimate = estimate;
+  const double change = core::RelativeDifference(estimate->vehicle, e.planned_for ? *e.planned_for : track.vehicle);
+  return change > std::max(options_.identification_min_relative_change, 3.0 * estimate->max_relative_std);
 }
 
 Outputs Executor::OnPlantRefusal(const std::string& vehicle_id, std::uint64_t command_id,
@@ -787,6 +859,7 @@ Outputs Executor::FollowTelemetry(const TelemetrySample& sample, double wall_tim
   e.last_telemetry_wall = wall_time;
   e.heard = true;
   e.last_pointing_error = core::PointingError(e.target, sample.state);
+  const bool identified_differs = Identify(track, e, sample);
   if (e.pending_replan || sample.sim_time < e.predicted_time) return {};
 
   if (!e.anchored) {
@@ -800,8 +873,8 @@ Outputs Executor::FollowTelemetry(const TelemetrySample& sample, double wall_tim
     return {};
   }
   // Follow the prediction up to this sample.
-  e.predicted_state = core::Propagate(track.vehicle, e.predicted_state, e.predicted_time, sample.sim_time,
-                                      e.segments, options_.prediction_step);
+  e.predicted_state = core::Propagate(e.planned_for ? *e.planned_for : track.vehicle, e.predicted_state,
+                                      e.predicted_time, sample.sim_time, e.segments, options_.prediction_step);
   e.predicted_time = sample.sim_time;
   const core::State diff = sample.state - e.predicted_state;
   const double angle_drift = std::max(std::abs(diff(0)), std::abs(diff(2)));
@@ -809,12 +882,26 @@ Outputs Executor::FollowTelemetry(const TelemetrySample& sample, double wall_tim
 
   if (sample.sim_time < e.command_end_time) {
     if (!e.confirmed) return {};  // the plant has not taken this command (yet): no drift from it
-    if (angle_drift > options_.drift_angle_tolerance_rad || rate_drift > options_.drift_rate_tolerance) {
+    if (identified_differs) {
+      // Re-plan once for the vehicle as it is, instead of chasing the drift its model error makes.
+      return RequestReplan(sample.vehicle_id, track,
+                           "identified the vehicle at sim time " + Fmt(sample.sim_time) + ": " + e.estimate->Describe() +
+                               "; drift so far: angle " + Fmt(angle_drift, 3) + " rad, rate " + Fmt(rate_drift, 3),
+                           wall_time);
+    }
+    // While the vehicle is being identified (no confident estimate yet), drift waits up to
+    // identification_drift_allowance times its tolerances: the identified re-plan corrects the
+    // drift and its cause together, where a re-plan for the model would drift again.
+    const double allowance =
+        options_.identification && !e.estimate ? options_.identification_drift_allowance : 1.0;
+    if (angle_drift > allowance * options_.drift_angle_tolerance_rad ||
+        rate_drift > allowance * options_.drift_rate_tolerance) {
       return RequestReplan(sample.vehicle_id, track,
                            "drift from prediction at sim time " + Fmt(sample.sim_time) + ": angle " +
                                Fmt(angle_drift, 3) + " rad, rate " + Fmt(rate_drift, 3),
                            wall_time);
     }
+    if (auto miss = PredictedMiss(track, e, sample)) return RequestReplan(sample.vehicle_id, track, *miss, wall_time);
     return {};
   }
   const double rate = std::max(std::abs(sample.state(1)), std::abs(sample.state(3)));

@@ -142,6 +142,42 @@ TEST(Executor, ModelMismatchTriggersBoundedReplansThenAborts) {
       << aborted.statuses[0].reason;
 }
 
+// Model A's one inertia about the shoulder, J = I3 + I2 + 2 I4 cos(theta2), at theta2 = 0.
+double ShoulderInertia(const core::Vehicle& v) { return v.mass.I3 + v.mass.I2 + 2 * v.mass.I4; }
+
+// Flies request 1 (pi/2) on a plant 10 % heavier about the shoulder than the model, until the
+// executor asks for its first re-plan.
+std::pair<ReplanRequest, double> FirstReplanOnAHeavierPlant(const ExecutorOptions& o) {
+  Executor ex({{"sc-a", ModelA()}}, o);
+  FakePlant plant;
+  plant.vehicle.mass.I3 *= 1.1;
+  double wall = 0.0;
+  ex.OnTelemetry(plant.Step(0.05), wall);
+  Fly(ex, plant, ex.OnSchedule(BangBangA(1, kPi / 2), wall).commands.at(0));
+  for (int i = 0; i < 200; ++i) {
+    const Outputs out = ex.OnTelemetry(plant.Step(0.05), wall += 0.05);  // 20 samples per time unit
+    if (!out.replans.empty()) return {out.replans[0], plant.t};
+  }
+  ADD_FAILURE() << "no re-plan";
+  return {};
+}
+
+TEST(Executor, IdentificationReplansForTheVehicleAsItIsBeforeDriftWould) {
+  ExecutorOptions o = Options();
+  const auto [identified, at] = FirstReplanOnAHeavierPlant(o);
+  ASSERT_TRUE(identified.vehicle);
+  core::Vehicle truth = ModelA();
+  truth.mass.I3 *= 1.1;
+  EXPECT_NEAR(ShoulderInertia(identified.vehicle->vehicle) / ShoulderInertia(truth), 1.0, 1e-3)
+      << identified.vehicle->Describe();
+  EXPECT_LE(identified.vehicle->max_relative_std, o.identification_max_relative_std);
+  // Without identification the re-plan waits for the drift, later, and is for the model.
+  o.identification = false;
+  const auto [drifted, drift_at] = FirstReplanOnAHeavierPlant(o);
+  EXPECT_FALSE(drifted.vehicle);
+  EXPECT_LT(at, drift_at);
+}
+
 TEST(Executor, ReplanFromMeasuredStateIsExecutedAtItsStartTime) {
   Executor ex({{"sc-a", ModelA()}}, Options());
   FakePlant plant;

@@ -8,6 +8,13 @@ foreach(scenario nominal mismatch bad_requests bad_samples fleet_file faults)
     PROCESSES plant_sim planner executor
     TIMEOUT 240)
 endforeach()
+# Closed loop on a vehicle that is not the planner's: identification in flight (issue 13).
+retarget_add_integration_test(e2e.identification
+  SOURCES identification_test.cpp
+  LINK retarget_dds retarget_planner
+  PROCESSES plant_sim planner executor
+  TIMEOUT 300)
+
 # The nominal case under CPU load: the same executable, one case, run alone.
 set_tests_properties(e2e.nominal PROPERTIES ENVIRONMENT "GTEST_FILTER=-*UnderCpuLoad*")
 add_test(NAME e2e.under_load COMMAND e2e.nominal --gtest_filter=*UnderCpuLoad*)

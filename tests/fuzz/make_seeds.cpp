@@ -21,6 +21,17 @@ namespace {
 
 std::string g_root;
 
+// A vehicle identified in flight: the paper's, 10 % heavier, T2 relative to T1.
+msg::VehicleParameters Identified() {
+  msg::VehicleParameters v;
+  v.identified(true);
+  v.inertias({0.275, 0.275, 1.1, 0.4125});
+  v.torque_limits({1.0, 1.05});
+  v.relative_std(1e-4);
+  v.windows(40);
+  return v;
+}
+
 // Every seed is a valid sample (so the fuzzer starts inside the consumers, past the
 // reader-side validation): it must deserialise to a sample SampleProblem accepts.
 template <class Message>
@@ -65,6 +76,20 @@ int main(int argc, char** argv) {
     r.initial_state(i % 2 ? msg::InitialState::FROM_CURRENT : msg::InitialState::FROM_REST);
     r.replaces_request_id(i == 2 ? 99 : 0);
     Write("request", std::to_string(i), r);
+  }
+  {
+    // An executor re-plan for the vehicle it identified in flight.
+    msg::RetargetRequest r;
+    r.vehicle_id("sc-c");
+    r.request_id(0x8000000000000001ull);
+    r.stamp_s(1.7e9);
+    r.target_angle_rad(1.2);
+    r.target_distance(100.0);
+    r.initial_state(msg::InitialState::FROM_CURRENT);
+    r.replaces_request_id(7);
+    r.planning_lead_time(0.3);
+    r.vehicle(Identified());
+    Write("request", "identified", r);
   }
 
   {
@@ -156,6 +181,12 @@ int main(int argc, char** argv) {
     st.command_id(4);
     st.state(msg::RetargetState::COMMAND_REFUSED);
     Write("status", "refused", st);
+    st.source(msg::StatusSource::SOURCE_EXECUTOR);
+    st.state(msg::RetargetState::COMPLETED);
+    st.refusal(msg::CommandRefusal::REFUSAL_NONE);
+    st.reason("at rest and aligned");
+    st.identified_vehicle(Identified());
+    Write("status", "completed-identified", st);
   }
   std::printf("seeds written to %s\n", g_root.c_str());
   return 0;

@@ -138,6 +138,25 @@ std::string ToJson(const msg::Telemetry& t) {
   return j.dump();
 }
 
+nlohmann::json ToJsonValue(const msg::VehicleParameters& v) {
+  if (!v.identified()) return nullptr;
+  nlohmann::json j;
+  j["I"] = {v.inertias()[0], v.inertias()[1], v.inertias()[2], v.inertias()[3]};
+  j["T"] = {v.torque_limits()[0], v.torque_limits()[1]};
+  j["relative_std"] = v.relative_std();
+  j["windows"] = v.windows();
+  return j;
+}
+
+std::string Describe(const msg::VehicleParameters& v) {
+  if (!v.identified()) return "none";
+  char text[256];
+  std::snprintf(text, sizeof text, "I = (%.6g, %.6g, %.6g, %.6g), T = (%.6g, %.6g), relative std <= %.2g, %u windows",
+                v.inertias()[0], v.inertias()[1], v.inertias()[2], v.inertias()[3], v.torque_limits()[0],
+                v.torque_limits()[1], v.relative_std(), v.windows());
+  return text;
+}
+
 std::string ToJson(const msg::RetargetStatus& s) {
   nlohmann::json j;
   j["vehicle"] = s.vehicle_id();
@@ -149,6 +168,7 @@ std::string ToJson(const msg::RetargetStatus& s) {
   j["achieved_time"] = s.achieved_time();
   j["pointing_error_rad"] = s.pointing_error_rad();
   j["replan_count"] = s.replan_count();
+  j["identified_vehicle"] = ToJsonValue(s.identified_vehicle());
   return j.dump();
 }
 

@@ -53,6 +53,11 @@ std::string Describe(const msg::TorqueSchedule& s);
 nlohmann::json JsonNumber(double v);
 
 /// JSON lines for `echo --json`.
+/// The vehicle identified in flight: {"I": [..4], "T": [..2], "relative_std", "windows"}, or
+/// null when none was.
+nlohmann::json ToJsonValue(const msg::VehicleParameters& v);
+/// "I = (..), T = (..), relative std <= .., N windows", or "none".
+std::string Describe(const msg::VehicleParameters& v);
 std::string ToJson(const msg::Telemetry& t);
 std::string ToJson(const msg::RetargetStatus& s);
 std::string ToJson(const msg::TorqueSchedule& s);

@@ -141,6 +141,7 @@ int RunRequest(const RequestArgs& args) {
     j["time_executed"] = executed;
     j["pointing_error_rad"] = JsonNumber(error);
     j["replan_count"] = last ? last->replan_count() : 0;
+    j["identified_vehicle"] = last ? ToJsonValue(last->identified_vehicle()) : nlohmann::json(nullptr);
     if (schedule) {
       j["u1_switch_times"] = schedule->u1_switch_times();
       j["u2_switch_times"] = schedule->u2_switch_times();
@@ -167,6 +168,9 @@ int RunRequest(const RequestArgs& args) {
       std::printf("  time executed      %.9f\n", executed);
       std::printf("  pointing error     %.3e rad\n", error);
       std::printf("  re-plans           %u\n", last->replan_count());
+    }
+    if (last && last->identified_vehicle().identified()) {
+      std::printf("  identified vehicle %s\n", Describe(last->identified_vehicle()).c_str());
     }
   }
   if (args.wait) return state == "completed" ? kExitSuccess : kExitNegative;

@@ -98,6 +98,38 @@ TEST(Bounds, RequestProblems) {
   EXPECT_TRUE(Contains(SampleProblem(r), "vehicle id character 3 is not allowed")) << SampleProblem(r);
 }
 
+TEST(Bounds, AnIdentifiedVehicleMustBeOneThePlannerCanFly) {
+  msg::RetargetRequest r;
+  r.vehicle_id("sc-c");
+  r.target_angle_rad(1.0);
+  r.target_distance(kInf);
+  msg::VehicleParameters v;
+  v.inertias({-1.0, 0.0, kNaN, 0.0});  // not identified: ignored
+  r.vehicle(v);
+  EXPECT_EQ(SampleProblem(r), "");
+  v.identified(true);
+  v.inertias({0.25, 0.25, 1.0, 0.375});
+  v.torque_limits({1.0, 1.1});
+  r.vehicle(v);
+  EXPECT_EQ(SampleProblem(r), "");
+  v.inertias({0.25, 0.25, 1.0, 0.6});  // I2 I3 - I4^2 < 0: not positive definite
+  r.vehicle(v);
+  EXPECT_TRUE(Contains(SampleProblem(r), "vehicle: ")) << SampleProblem(r);
+  v.inertias({0.25, 0.25, 1.0, 0.375});
+  v.torque_limits({1.0, 0.0});
+  r.vehicle(v);
+  EXPECT_EQ(SampleProblem(r), "vehicle: a torque limit is not > 0");
+  v.torque_limits({1.0, kNaN});
+  r.vehicle(v);
+  EXPECT_EQ(SampleProblem(r), "vehicle: a parameter is not finite");
+  msg::RetargetStatus st;
+  st.vehicle_id("sc-c");
+  v.torque_limits({1.0, 1.0});
+  v.relative_std(-1.0);
+  st.identified_vehicle(v);
+  EXPECT_EQ(SampleProblem(st), "identified_vehicle: relative_std is negative");
+}
+
 TEST(Bounds, CommandAndScheduleProblems) {
   msg::TorqueCommand c;
   c.vehicle_id("sc-c");

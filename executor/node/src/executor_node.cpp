@@ -12,6 +12,17 @@
 namespace retarget::executor_node {
 namespace {
 
+msg::VehicleParameters ToMessage(const core::VehicleEstimate& e) {
+  msg::VehicleParameters m;
+  m.identified(true);
+  const core::MassProperties& p = e.vehicle.mass;
+  m.inertias({p.I1, p.I2, p.I3, p.I4});
+  m.torque_limits({e.vehicle.torque_limit_1, e.vehicle.torque_limit_2});
+  m.relative_std(e.max_relative_std);
+  m.windows(static_cast<std::uint32_t>(e.windows));
+  return m;
+}
+
 std::map<std::string, core::Vehicle> Vehicles(const config::Fleet& fleet) {
   std::map<std::string, core::Vehicle> vehicles;
   for (const auto& v : fleet.vehicles) vehicles[v.id] = v.vehicle;
@@ -93,6 +104,7 @@ void ExecutorNode::Publish(executor::Outputs outputs) {
     m.initial_state(msg::InitialState::FROM_CURRENT);
     m.replaces_request_id(r.replaces_request_id);
     m.planning_lead_time(r.planning_lead_time);
+    if (r.vehicle) m.vehicle(ToMessage(*r.vehicle));
     replans_.Write(m);
   }
   for (const executor::StatusUpdate& u : outputs.statuses) {
@@ -110,6 +122,7 @@ void ExecutorNode::Publish(executor::Outputs outputs) {
     m.achieved_time(u.achieved_time);
     m.pointing_error_rad(u.pointing_error_rad);
     m.replan_count(u.replan_count);
+    if (u.identified) m.identified_vehicle(ToMessage(*u.identified));
     status_.Write(m);
     log::Info("{} request {}: {}: {}", u.vehicle_id, u.request_id, executor::RequestStateName(u.state), u.reason);
   }

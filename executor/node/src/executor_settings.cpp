@@ -19,6 +19,10 @@ NodeOptions NodeOptionsFrom(const config::SettingValues& v) {
   e.completion_pointing_tolerance_rad = v.Number("completion.pointing_tolerance_rad");
   e.completion_rate_tolerance = v.Number("completion.rate_tolerance");
   e.settle_time = v.Number("completion.settle_time");
+  e.identification = v.Bool("identification.enabled");
+  e.identification_max_relative_std = v.Number("identification.max_relative_std");
+  e.identification_min_relative_change = v.Number("identification.min_relative_change");
+  e.identification_drift_allowance = v.Number("identification.drift_allowance");
   e.telemetry_timeout_s = v.Number("telemetry_timeout_s");
   e.telemetry_lost_timeout_s = v.Number("telemetry_lost_timeout_s");
   e.replan_timeout_s = v.Number("replan_timeout_s");

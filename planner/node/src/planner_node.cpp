@@ -26,6 +26,11 @@ Request FromMessage(const msg::RetargetRequest& m) {
   r.replaces_request_id = m.replaces_request_id();
   r.planning_lead_time = m.planning_lead_time();
   r.stamp_s = m.stamp_s();
+  if (m.vehicle().identified()) {
+    const auto& in = m.vehicle().inertias();
+    r.vehicle = Request::Parameters{{in[0], in[1], in[2], in[3]}, m.vehicle().torque_limits()[0],
+                                    m.vehicle().torque_limits()[1]};
+  }
   return r;
 }
 

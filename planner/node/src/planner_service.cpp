@@ -402,6 +402,11 @@ std::optional<Publication> PlannerService::AdmitOne(const Request& request) {
   what << "planning Psi = " << request.target_angle_rad * 180.0 / M_PI << " deg, R = " << request.target_distance
        << ", from " << (request.from_current_state ? "the current state" : "rest");
   if (replan) what << " (re-plan of request " << request.replaces_request_id << ")";
+  if (request.vehicle) {
+    const Request::Parameters& v = *request.vehicle;
+    what << " for the identified vehicle I = (" << v.mass.I1 << ", " << v.mass.I2 << ", " << v.mass.I3 << ", "
+         << v.mass.I4 << "), T = (" << v.torque_limit_1 << ", " << v.torque_limit_2 << ")";
+  }
   what << "; admission " << stored.seq << " of " << request.vehicle_id;
   // Back-pressure, said rather than timed out: the solves ahead of this one (queued earlier
   // for other vehicles, or running), which the worker threads take oldest first.
@@ -497,6 +502,16 @@ Answer PlannerService::Solve(const Job& job) {
   Answer answer;
   planner::PlanningProblem problem;
   problem.vehicle = vehicle->vehicle;
+  if (request.vehicle) {
+    problem.vehicle.mass = request.vehicle->mass;
+    problem.vehicle.torque_limit_1 = request.vehicle->torque_limit_1;
+    problem.vehicle.torque_limit_2 = request.vehicle->torque_limit_2;
+    try {
+      problem.vehicle.Validate();
+    } catch (const std::exception& e) {
+      return reject(std::string("the identified vehicle is not valid: ") + e.what());
+    }
+  }
   problem.target = core::Target{request.target_angle_rad, request.target_distance};
   if (request.from_current_state) {
     if (!seen.sim_time) {
@@ -504,7 +519,7 @@ Answer PlannerService::Solve(const Job& job) {
                     " yet: cannot plan from its current state (is plant_sim running on this domain?)");
     }
     const double start = *seen.sim_time + std::max(options_.planning_lead_time, request.planning_lead_time);
-    answer.initial_state = core::Propagate(vehicle->vehicle, seen.state, *seen.sim_time, start, seen.segments);
+    answer.initial_state = core::Propagate(problem.vehicle, seen.state, *seen.sim_time, start, seen.segments);
     answer.plan_start_sim_time = start;
   } else {
     const core::State measured = seen.sim_time ? seen.state : vehicle->initial_state;

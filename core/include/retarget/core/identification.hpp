@@ -13,7 +13,7 @@
 // with d(.) the change from a to b, c, s = cos, sin theta2 and Uk = int u_k dt, computed
 // exactly from the piecewise-constant torques. Only one integral needs quadrature: the
 // trapezoidal rule over the two samples, corrected by that rule's error on the trajectory of
-// the best vehicle known. Motion fixes the parameters only up to one common
+// the best vehicle known (the rows are made again when the estimate moves by 1e-3). Motion fixes the parameters only up to one common
 // scale (inertias and torques scale together, time does not change), so the shoulder's torque
 // limit T1 is held at the model's value and the rest is estimated relative to it: a weak
 // shoulder shows up as every inertia larger and T2 larger by the same factor, which is the same
@@ -25,8 +25,8 @@
 // its ratio to the model's (the only thing its motion can tell).
 //
 // The estimate is ordinary least squares over every window added (normal equations
-// accumulated, so memory does not grow), with the parameters' standard deviations from the
-// residual variance: sigma^2 (A^T A)^-1.
+// accumulated), with the parameters' standard deviations from the residual variance of the
+// windows kept: sigma^2 (A^T A)^-1. No estimate before five equations per unknown.
 #pragma once
 
 #include "retarget/core/dynamics.hpp"
@@ -34,6 +34,8 @@
 
 #include <Eigen/Core>
 
+#include <array>
+#include <deque>
 #include <optional>
 #include <string>
 #include <vector>
@@ -53,6 +55,10 @@ struct VehicleEstimate {
   /// One line: the parameters, their relative standard deviation and the windows.
   std::string Describe() const;
 };
+
+/// Largest relative difference between two vehicles in what motion shows: I2, I3, I4 and T2,
+/// each divided by the shoulder's torque limit T1.
+double RelativeDifference(const Vehicle& a, const Vehicle& b);
 
 class InertiaIdentifier {
  public:
@@ -83,15 +89,34 @@ class InertiaIdentifier {
     double t;
     State x;
   };
+  struct Row {
+    Eigen::Vector4d a = Eigen::Vector4d::Zero();
+    double b = 0.0;
+  };
+  // Two samples, the torques between them and the equations they made.
+  struct Window {
+    double ta, tb;
+    State xa, xb;
+    std::vector<TorqueSegment> applied;  // clipped to [ta, tb]
+    std::array<Row, 2> rows{};
+    int row_count = 0;
+  };
+  // Windows kept to make the rows again with a better vehicle (older ones stay in the normal
+  // equations until the next remake, then drop out): 512 covers 5 time units at 100 samples
+  // per time unit.
+  static constexpr std::size_t kMaxStoredWindows = 512;
+  // Remake the rows when the estimate moved this far from the vehicle they were made with.
+  static constexpr double kRebuildChange = 1e-3;
   int Parameters() const;
-  void AddRow(const Eigen::Vector4d& a, double b);
+  void AddRow(Window& w, const Eigen::Vector4d& a, double b);
+  void AddRows(Window& w);
 
   Vehicle model_;
   Vehicle flown_;  // the vehicle whose trajectory corrects the quadrature: the latest estimate
   std::optional<Sample> previous_;
+  std::deque<Window> stored_;
   Eigen::Matrix4d normal_ = Eigen::Matrix4d::Zero();  // A^T A (top-left Parameters() block used)
   Eigen::Vector4d rhs_ = Eigen::Vector4d::Zero();     // A^T b
-  double bb_ = 0.0;                                   // b^T b
   int rows_ = 0;
   int windows_ = 0;
 };

@@ -17,6 +17,7 @@
 #include "retarget/common/journal.hpp"
 #include "retarget/common/lifecycle.hpp"
 #include "retarget/core/dynamics.hpp"
+#include "retarget/core/identification.hpp"
 #include "retarget/core/propagate.hpp"
 
 #include <cstdint>
@@ -81,6 +82,8 @@ struct StatusUpdate {
   double achieved_time = 0.0;
   double pointing_error_rad = 0.0;  ///< latest measured pointing error
   std::uint32_t replan_count = 0;
+  /// The vehicle identified in flight so far (confident estimates only).
+  std::optional<core::VehicleEstimate> identified;
 };
 
 /// A request for a new plan from the vehicle's current state (closed loop, preemption).
@@ -92,6 +95,8 @@ struct ReplanRequest {
   /// Simulation time from the latest telemetry to the plan's start that the executor asks of
   /// the planner: its measured re-plan latency (LeadEstimator), at least replan_lead_time.
   double planning_lead_time = 0.0;
+  /// Plan for this vehicle (identified in flight) instead of the fleet file's.
+  std::optional<core::VehicleEstimate> vehicle;
 };
 
 /// A status the planner published (source planner).
@@ -169,6 +174,20 @@ struct ExecutorOptions {
   /// Simulation time allowed after the last torque for telemetry to show rest and alignment
   /// before re-planning (or aborting when no re-plans are left).
   double settle_time = 0.05;
+  /// Identify the vehicle in flight (core::InertiaIdentifier) and re-plan for the identified
+  /// vehicle once a confident estimate differs from the plan's: every parameter's relative
+  /// standard deviation below identification_max_relative_std, and some parameter different
+  /// by more than identification_min_relative_change (and 3 standard deviations). Drift
+  /// re-plans also carry the latest confident estimate, and the prediction follows the
+  /// vehicle the plan was made for. With an estimate, the executor also re-plans when the
+  /// latest command, flown from the measured state by the identified vehicle, is predicted to
+  /// end outside half the completion tolerances (while a re-plan can still take over).
+  bool identification = true;
+  double identification_max_relative_std = 2e-3;
+  double identification_min_relative_change = 5e-3;
+  /// While identifying (no confident estimate yet), a drift re-plan waits until the drift
+  /// exceeds this many times drift_angle_tolerance_rad / drift_rate_tolerance. 1 = never waits.
+  double identification_drift_allowance = 10.0;
   /// Wall seconds without telemetry from an executing vehicle before aborting when no plant is
   /// on the bus (no telemetry writer matched: its DDS lease expired or it left). Set to about
   /// three telemetry periods: shorter aborts on jitter, longer leaves a dead plant unnoticed.
@@ -308,6 +327,15 @@ class Executor {
     // The plant accepted the latest command: only then is a stray from its prediction a drift
     // (a command on its way, or one refused as late, has not moved the vehicle).
     bool confirmed = false;
+    // Identification in flight. `applied` holds the torques the plant is known to fly (sim
+    // time): the commands it accepted, each from its first start on; windows are added only
+    // while the latest command sent is the one `applied` last took in (applied_command).
+    std::optional<core::InertiaIdentifier> identifier;
+    std::vector<core::TorqueSegment> applied;
+    std::uint64_t applied_command = 0;
+    std::optional<core::VehicleEstimate> estimate;  // latest confident estimate
+    std::optional<core::Vehicle> planned_for;       // the current plan's vehicle, when not the fleet's
+    double miss_checked_at = -1e300;                // sim time of the last predicted-miss check
   };
   // Recent commands' timing, for the lead they used whenever the plant reports on them (a
   // report may come after the next command was sent).
@@ -352,6 +380,16 @@ class Executor {
   Outputs Abort(const std::string& vehicle_id, VehicleTrack& track, const std::string& reason);
   Outputs RequestReplan(const std::string& vehicle_id, VehicleTrack& track, const std::string& why,
                         double wall_time);
+  // Adds the sample to the execution's identifier when the torques since the previous one are
+  // known; true when a confident estimate now asks for a re-plan for the identified vehicle.
+  bool Identify(const VehicleTrack& track, Execution& e, const TelemetrySample& sample);
+  // With a confident estimate, a few times per time unit while a re-plan can still take over:
+  // the state the latest command ends in under the identified vehicle, propagated from the
+  // sample. Why to re-plan when it misses the completion tolerances by more than half.
+  std::optional<std::string> PredictedMiss(const VehicleTrack& track, Execution& e, const TelemetrySample& sample);
+  // The identified vehicle, when a confident estimate differs from the fleet file's by more
+  // than 3 of its standard deviations; nullopt otherwise (plan and predict with the model).
+  std::optional<core::Vehicle> Identified(const VehicleTrack& track, const Execution& e) const;
   StatusUpdate MakeStatus(const std::string& vehicle_id, const Execution& e, RequestState state,
                           std::string reason) const;
   // Builds the command that executes `schedule` from `start_sim_time` and makes it the

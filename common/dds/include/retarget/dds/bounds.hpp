@@ -227,6 +227,24 @@ bool AllFinite(const Array& a) {
   return true;
 }
 
+/// An identified vehicle must be one the planner can fly: positive-definite mass properties,
+/// positive finite torque limits, a finite spread. Not identified: the rest is ignored.
+inline std::string VehicleParametersProblem(const msg::VehicleParameters& v, const char* field) {
+  if (!v.identified()) return "";
+  const std::string name(field);
+  if (!AllFinite(v.inertias()) || !AllFinite(v.torque_limits()) || !Finite(v.relative_std())) {
+    return name + ": a parameter is not finite";
+  }
+  if (!(v.torque_limits()[0] > 0.0 && v.torque_limits()[1] > 0.0)) return name + ": a torque limit is not > 0";
+  if (!(v.relative_std() >= 0.0)) return name + ": relative_std is negative";
+  try {
+    core::MassProperties{v.inertias()[0], v.inertias()[1], v.inertias()[2], v.inertias()[3]}.Validate();
+  } catch (const std::exception& e) {
+    return name + ": " + e.what();
+  }
+  return "";
+}
+
 }  // namespace detail
 
 /// Largest lead a request may ask of the planner, time unit (a plan starting later than this
@@ -245,6 +263,7 @@ inline std::string SampleProblem(const msg::RetargetRequest& r) {
     return "planning_lead_time " + std::to_string(r.planning_lead_time()) + " is outside [0, " +
            std::to_string(kMaxPlanningLeadTime) + "]";
   }
+  if (auto p = detail::VehicleParametersProblem(r.vehicle(), "vehicle"); !p.empty()) return p;
   return detail::TargetProblem(r.target_angle_rad(), r.target_distance());
 }
 
@@ -316,6 +335,7 @@ inline std::string SampleProblem(const msg::RetargetStatus& s) {
   if (auto p = detail::EnumProblem(s.source(), "source"); !p.empty()) return p;
   if (auto p = detail::EnumProblem(s.refusal(), "refusal"); !p.empty()) return p;
   if (!detail::Finite(s.planned_time()) || !detail::Finite(s.achieved_time())) return "a time is not finite";
+  if (auto p = detail::VehicleParametersProblem(s.identified_vehicle(), "identified_vehicle"); !p.empty()) return p;
   return "";
 }
 

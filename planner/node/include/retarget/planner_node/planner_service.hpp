@@ -40,6 +40,16 @@ struct Request {
   /// Not journaled: a request recovered after a restart is planned with the planner's own.
   double planning_lead_time = 0.0;
   double stamp_s = 0.0;              ///< sender's wall clock (latency measurement only)
+  /// The vehicle the executor identified in flight (RetargetRequest.vehicle): planned for, and
+  /// the lead propagated with, instead of the fleet file's mass properties and torque limits
+  /// (the model stays the fleet file's). Not journaled: a request recovered after a restart is
+  /// planned for the fleet file's vehicle, and the executor's drift check re-plans if need be.
+  struct Parameters {
+    core::MassProperties mass;
+    double torque_limit_1 = 1.0;
+    double torque_limit_2 = 1.0;
+  };
+  std::optional<Parameters> vehicle;
   /// Set by the node when the received sample failed the reader's validation (bounds.hpp):
   /// the request is rejected with it at admission, before anything else is looked at.
   std::string invalid_reason;
