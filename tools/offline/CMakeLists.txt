@@ -15,6 +15,8 @@ target_link_libraries(retarget_cli_offline
 if(BUILD_TESTING)
   add_executable(retarget_cli_offline_test offline_commands_test.cpp)
   target_link_libraries(retarget_cli_offline_test PRIVATE retarget_cli_offline retarget_config GTest::gtest_main)
+  # The shipped fleet (config/vehicles.yaml), read by `plan --fleet` as every process reads it.
+  target_compile_definitions(retarget_cli_offline_test PRIVATE RETARGET_SOURCE_CONFIG_DIR="${RETARGET_CONFIG_DIR}")
   add_test(NAME tools.offline COMMAND retarget_cli_offline_test)
   set_tests_properties(tools.offline PROPERTIES LABELS unit TIMEOUT 120)
 endif()

@@ -1,12 +1,15 @@
 // `retarget plan`, `retarget sweep` (the planner library, planner/, alone) and
 // `retarget fleet generate`: no DDS.
 //
-//   retarget plan --model A|B|C|D --psi-deg X [--distance R] [--initial-state x1,x2,x3,x4] [--json]
+//   retarget plan --model A|B|C|D [--inertias I1,I2,I3,I4] [--torque-limits T1,T2] --psi-deg X
+//                 [--distance R] [--initial-state x1,x2,x3,x4] [--json]
+//   retarget plan --fleet FILE --vehicle ID [--model M] --psi-deg X ...  (a vehicle of a fleet file)
 //   retarget sweep [--model A,B,C,D] --psi-deg FROM:TO:STEP [--distance R] [--csv FILE]
 //                  [--plot DIR] [--cold]
 //
-// plan solves one target (models A-D of minimum-time-pointing-two-link.md) and prints the
-// readable report, or with --json one JSON object on stdout; it exits 0 only when the plan is
+// plan solves one target (models A-D of minimum-time-pointing-two-link.md) for the vehicle
+// given (default the paper's inertias and unit torque limits) and prints the readable report,
+// or with --json one JSON object on stdout (with the schedule's `segments` and the `vehicle`); it exits 0 only when the plan is
 // optimal (every necessary condition verified), 1 when it is not, 2 for bad arguments
 // (exit_codes.hpp: the table every subcommand shares).
 // sweep solves a range of target angles per model with a progress bar on stderr, prints the

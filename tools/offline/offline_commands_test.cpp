@@ -4,12 +4,14 @@
 #include "offline_common.hpp"
 
 #include "retarget/common/config.hpp"
+#include "retarget/core/propagate.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <set>
 #include <iostream>
@@ -122,6 +124,272 @@ TEST(OfflinePlan, NotOptimalIsANegativeOutcome) {
   EXPECT_FALSE(nlohmann::json::parse(r.out)["optimal"].get<bool>());
 }
 
+// --- Any vehicle: --inertias, --torque-limits, --fleet FILE --vehicle ID -------------------
+
+std::string Text(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+nlohmann::json PlanJson(std::vector<std::string> args) {
+  args.insert(args.begin(), "plan");
+  args.push_back("--json");
+  const CliRun r = RunCli(args);
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  return r.exit_code == 0 ? nlohmann::json::parse(r.out) : nlohmann::json::object();
+}
+
+double Tf(const nlohmann::json& j) { return j.value("tf", std::nan("")); }
+
+std::string WriteFleet(const std::string& name, const std::string& yaml) {
+  const std::string path = testing::TempDir() + "/" + name;
+  std::ofstream(path) << yaml;
+  return path;
+}
+
+// M q'' + N(q, q') = Q: scaling M by k (or Q by 1/k) maps a solution q(t) to q(t / sqrt(k)),
+// so from rest t_f and every switching time scale by sqrt(k). An ignored option gives k = 1.
+TEST(OfflinePlanVehicle, DoublingTheInertiasScalesTimeBySqrt2) {
+  for (const char* model : {"A", "B", "C", "D"}) {
+    for (const char* psi : {"45", "-120"}) {
+      const nlohmann::json nominal = PlanJson({"--model", model, "--psi-deg", psi});
+      const nlohmann::json heavy = PlanJson({"--model", model, "--psi-deg", psi, "--inertias", "0.5,0.5,2,0.75"});
+      ASSERT_EQ(heavy.value("status", ""), "optimal") << model << " " << psi;
+      EXPECT_NEAR(Tf(heavy), std::sqrt(2.0) * Tf(nominal), 1e-8 * Tf(nominal)) << model << " " << psi;
+      ASSERT_EQ(heavy["u2_switch_times"].size(), nominal["u2_switch_times"].size()) << model << " " << psi;
+      for (std::size_t i = 0; i < nominal["u2_switch_times"].size(); ++i) {
+        EXPECT_NEAR(heavy["u2_switch_times"][i].get<double>(),
+                    std::sqrt(2.0) * nominal["u2_switch_times"][i].get<double>(), 1e-7)
+            << model << " " << psi;
+      }
+      EXPECT_EQ(heavy["vehicle"]["I3"], 2.0);
+      EXPECT_EQ(heavy["vehicle"]["I4"], 0.75);
+      EXPECT_EQ(heavy["vehicle"]["torque_limit_1"], 1.0);
+      EXPECT_EQ(nominal["vehicle"]["I1"], 0.25);  // the default: the paper's constants
+    }
+  }
+}
+
+TEST(OfflinePlanVehicle, HalvingTheTorqueLimitsScalesTimeBySqrt2) {
+  for (const char* model : {"A", "B", "C", "D"}) {
+    const nlohmann::json nominal = PlanJson({"--model", model, "--psi-deg", "75"});
+    const nlohmann::json weak = PlanJson({"--model", model, "--psi-deg", "75", "--torque-limits", "0.5,0.5"});
+    ASSERT_EQ(weak.value("status", ""), "optimal") << model;
+    EXPECT_NEAR(Tf(weak), std::sqrt(2.0) * Tf(nominal), 1e-8 * Tf(nominal)) << model;
+    EXPECT_EQ(weak["vehicle"]["torque_limit_1"], 0.5);
+    EXPECT_EQ(weak["vehicle"]["torque_limit_2"], 0.5);
+  }
+}
+
+// Each limit goes to its own joint: A drives only the shoulder (T1), B only the elbow (T2).
+TEST(OfflinePlanVehicle, EachTorqueLimitActsOnItsOwnJoint) {
+  for (const char* model : {"A", "B"}) {
+    const bool shoulder = std::string(model) == "A";
+    const nlohmann::json nominal = PlanJson({"--model", model, "--psi-deg", "60"});
+    const nlohmann::json t1 = PlanJson({"--model", model, "--psi-deg", "60", "--torque-limits", "0.25,1"});
+    const nlohmann::json t2 = PlanJson({"--model", model, "--psi-deg", "60", "--torque-limits", "1,0.25"});
+    EXPECT_NEAR(Tf(t1), (shoulder ? 2.0 : 1.0) * Tf(nominal), 1e-8) << model;
+    EXPECT_NEAR(Tf(t2), (shoulder ? 1.0 : 2.0) * Tf(nominal), 1e-8) << model;
+  }
+  // C and D drive both joints: a weaker elbow alone slows them, but less than both weaker.
+  // (Limits 1,0.25 at 60 deg: not_converged for C today, a planner limit of issue 8.)
+  for (const char* model : {"C", "D"}) {
+    const double nominal = Tf(PlanJson({"--model", model, "--psi-deg", "60"}));
+    const double elbow = Tf(PlanJson({"--model", model, "--psi-deg", "60", "--torque-limits", "1,0.5"}));
+    EXPECT_GT(elbow, nominal * (1.0 + 1e-3)) << model;
+    EXPECT_LT(elbow, std::sqrt(2.0) * nominal * (1.0 - 1e-3)) << model;
+  }
+}
+
+TEST(OfflinePlanVehicle, AFleetVehicleIsSolvedAsTheSameVehicleGivenByOptions) {
+  // One vehicle by mass properties, one by SI links (time in seconds), as every process reads them.
+  const std::string fleet = WriteFleet("retarget_plan_fleet.yaml",
+                                       "vehicles:\n"
+                                       "  - id: odd-c\n"
+                                       "    model: C\n"
+                                       "    mass_properties: {I1: 0.3, I2: 0.2, I3: 1.2, I4: 0.3}\n"
+                                       "    torque_limits: {shoulder: 0.7, elbow: 1.3}\n"
+                                       "  - id: si-d\n"
+                                       "    model: D\n"
+                                       "    links: {m1: 40, L1: 1.2, r1: 0.6, Ic1: 4.8, m2: 25, r: 0.9, Ic2: 2.7}\n"
+                                       "    torque_limits: {shoulder: 20, elbow: 8}\n");
+  const nlohmann::json c = PlanJson({"--fleet", fleet, "--vehicle", "odd-c", "--psi-deg", "70"});
+  const nlohmann::json c_options = PlanJson({"--model", "C", "--inertias", "0.3,0.2,1.2,0.3", "--torque-limits",
+                                             "0.7,1.3", "--psi-deg", "70"});
+  ASSERT_EQ(c.value("status", ""), "optimal") << c.dump();
+  EXPECT_NEAR(Tf(c), Tf(c_options), 1e-12);
+  EXPECT_GT(std::abs(Tf(c) - Tf(PlanJson({"--model", "C", "--psi-deg", "70"}))), 1e-3);  // not the paper's vehicle
+  EXPECT_EQ(c["model"], "C");
+  EXPECT_EQ(c["vehicle"]["id"], "odd-c");
+  EXPECT_EQ(c["vehicle"]["fleet"], fleet);
+  EXPECT_EQ(c["vehicle"]["I2"], 0.2);
+  EXPECT_EQ(c["vehicle"]["torque_limit_2"], 1.3);
+  EXPECT_TRUE(c_options["vehicle"]["id"].is_null());
+
+  const retarget::core::MassProperties si = retarget::core::MassProperties::FromLinks(40, 1.2, 0.6, 4.8, 25, 0.9, 2.7);
+  // --model may be given with --fleet when it agrees with the file.
+  const nlohmann::json d = PlanJson({"--fleet", fleet, "--vehicle", "si-d", "--model", "d", "--psi-deg", "40"});
+  const nlohmann::json d_options =
+      PlanJson({"--model", "D", "--inertias", Text(si.I1) + "," + Text(si.I2) + "," + Text(si.I3) + "," + Text(si.I4),
+                "--torque-limits", "20,8", "--psi-deg", "40"});
+  ASSERT_EQ(d.value("status", ""), "optimal") << d.dump();
+  EXPECT_NEAR(Tf(d), Tf(d_options), 1e-12);
+  EXPECT_EQ(d["vehicle"]["I3"].get<double>(), si.I3);
+  EXPECT_EQ(d["vehicle"]["torque_limit_1"], 20.0);
+  std::remove(fleet.c_str());
+}
+
+// A fleet vehicle starts at the file's initial_state (where the simulator starts it);
+// --initial-state still overrides it.
+TEST(OfflinePlanVehicle, AFleetVehicleStartsAtItsInitialStateUnlessTold) {
+  const std::string fleet = WriteFleet("retarget_plan_fleet_state.yaml",
+                                       "vehicles:\n"
+                                       "  - id: bent\n"
+                                       "    model: C\n"
+                                       "    mass_properties: {I1: 0.25, I2: 0.25, I3: 1.0, I4: 0.375}\n"
+                                       "    torque_limits: {shoulder: 1, elbow: 1}\n"
+                                       "    initial_state: [0.2, 0, -0.4, 0]\n");
+  const nlohmann::json bent = PlanJson({"--fleet", fleet, "--vehicle", "bent", "--psi-deg", "60"});
+  EXPECT_EQ(bent["initial_state"], nlohmann::json({0.2, 0.0, -0.4, 0.0}));
+  EXPECT_NEAR(Tf(bent), Tf(PlanJson({"--model", "C", "--psi-deg", "60", "--initial-state", "0.2,0,-0.4,0"})), 1e-12);
+  const nlohmann::json told =
+      PlanJson({"--fleet", fleet, "--vehicle", "bent", "--psi-deg", "60", "--initial-state", "0,0,0,0"});
+  EXPECT_EQ(told["initial_state"], nlohmann::json({0.0, 0.0, 0.0, 0.0}));
+  EXPECT_NEAR(Tf(told), Tf(PlanJson({"--model", "C", "--psi-deg", "60"})), 1e-12);
+  std::remove(fleet.c_str());
+}
+
+// The schedule the planner node publishes (PlanSummary::segments), in plan time: contiguous
+// from 0 to t_f, |u| <= 1, one segment per distinct switching time + 1, and flown from x(0)
+// it reaches the predicted final state. Checked on a vehicle other than the paper's so that
+// segments of the default vehicle would not do.
+TEST(OfflinePlanVehicle, JsonSegmentsCoverThePlanAndFlyIt) {
+  const std::vector<std::vector<std::string>> cases = {
+      {"--model", "A", "--psi-deg", "50"},
+      {"--model", "B", "--psi-deg", "-50", "--distance", "inf"},
+      {"--model", "C", "--psi-deg", "120"},
+      {"--model", "D", "--psi-deg", "90"},
+      {"--model", "C", "--psi-deg", "70", "--inertias", "0.3,0.2,1.2,0.3", "--torque-limits", "0.7,1.3"},
+      {"--model", "D", "--psi-deg", "150", "--inertias", "0.5,0.5,2,0.75", "--torque-limits", "0.4,2"},
+  };
+  for (const std::vector<std::string>& args : cases) {
+    std::string what;
+    for (const std::string& a : args) what += a + " ";
+    const nlohmann::json j = PlanJson(args);
+    ASSERT_EQ(j.value("status", ""), "optimal") << what;
+    const nlohmann::json& segments = j["segments"];
+    ASSERT_TRUE(segments.is_array()) << what;
+    ASSERT_FALSE(segments.empty()) << what;
+    std::set<double> switches;
+    for (const char* key : {"u1_switch_times", "u2_switch_times"}) {
+      for (const auto& t : j[key]) switches.insert(t.get<double>());
+    }
+    EXPECT_EQ(segments.size(), switches.size() + 1) << what;
+    double sum = 0.0, previous_end = 0.0;
+    std::vector<retarget::core::TorqueSegment> flown;
+    for (const nlohmann::json& seg : segments) {
+      ASSERT_TRUE(seg.is_object()) << what << seg.dump();
+      const double start = seg.at("start"), end = seg.at("end"), u1 = seg.at("u1"), u2 = seg.at("u2");
+      EXPECT_EQ(start, previous_end) << what;
+      EXPECT_GT(end, start) << what;
+      EXPECT_LE(std::abs(u1), 1.0) << what;
+      EXPECT_LE(std::abs(u2), 1.0) << what;
+      sum += end - start;
+      previous_end = end;
+      flown.push_back({start, end, u1, u2});
+    }
+    EXPECT_NEAR(sum, Tf(j), 1e-12) << what;
+    EXPECT_EQ(previous_end, Tf(j)) << what;
+    // Fly it with the vehicle the JSON says was solved.
+    const nlohmann::json& v = j["vehicle"];
+    retarget::core::Vehicle vehicle;
+    vehicle.model = retarget::core::ParseModel(v["model"].get<std::string>());
+    vehicle.mass = {v["I1"], v["I2"], v["I3"], v["I4"]};
+    vehicle.torque_limit_1 = v["torque_limit_1"];
+    vehicle.torque_limit_2 = v["torque_limit_2"];
+    retarget::core::State x0;
+    for (int i = 0; i < 4; ++i) x0(i) = j["initial_state"][i];
+    const retarget::core::State xf = retarget::core::Propagate(vehicle, x0, 0.0, Tf(j), flown, 1e-4);
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(xf(i), j["final_state"][i].get<double>(), 1e-6) << what << " x" << i + 1;
+    EXPECT_NEAR(xf(1), 0.0, 1e-6) << what;  // at rest at t_f
+    EXPECT_NEAR(xf(3), 0.0, 1e-6) << what;
+  }
+}
+
+TEST(OfflinePlanVehicle, TheReportNamesTheVehicle) {
+  CliRun r = RunCli({"plan", "--model", "C", "--psi-deg", "45", "--inertias", "0.5,0.5,2,0.75", "--torque-limits", "2,3"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("vehicle: model C, I1..I4 = 0.5, 0.5, 2, 0.75, torque limits 2, 3\n"), std::string::npos) << r.out;
+  const std::string fleet = retarget::config::ConfigPath(RETARGET_SOURCE_CONFIG_DIR, "vehicles.yaml");
+  r = RunCli({"plan", "--fleet", fleet, "--vehicle", "sc-d", "--psi-deg", "45"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("vehicle sc-d of " + fleet + ": model D, I1..I4 = 0.25, 0.25, 1, 0.375, torque limits 1, 1\n"),
+            std::string::npos)
+      << r.out;
+}
+
+// Every bad vehicle is a usage error naming the option and why, with --json an invalid_problem object.
+TEST(OfflinePlanVehicle, BadVehiclesAreUsageErrorsNamingTheOption) {
+  const std::string fleet = WriteFleet("retarget_plan_fleet_bad.yaml",
+                                       "vehicles:\n"
+                                       "  - id: ok\n"
+                                       "    model: B\n"
+                                       "    mass_properties: {I1: 0.25, I2: 0.25, I3: 1.0, I4: 0.375}\n"
+                                       "    torque_limits: {shoulder: 1, elbow: 1}\n");
+  const std::string typo = WriteFleet("retarget_plan_fleet_typo.yaml",
+                                      "vehicles:\n"
+                                      "  - id: ok\n"
+                                      "    model: B\n"
+                                      "    mass_properties: {I1: 0.25, I2: 0.25, I3: 1.0, I4: 0.375}\n"
+                                      "    torque_limts: {shoulder: 1, elbow: 1}\n");
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {{"--model", "C", "--inertias", "-0.25,0.25,1,0.375"}, "--inertias: I1 must be > 0, got -0.25"},
+      {{"--model", "C", "--inertias", "0.25,0.25,1,0.5"}, "--inertias: mass matrix singular: I2 I3 - I4^2 must be > 0"},
+      {{"--model", "C", "--inertias", "0.25,0.25,1,0.6"}, "--inertias: mass matrix singular"},
+      {{"--model", "C", "--inertias", "0.5,0.25,0.4,0.1"}, "--inertias: I3 = I1 + m2 L1^2 must be >= I1"},
+      {{"--model", "C", "--inertias", "0.25,0.25,1"}, "--inertias must be I1,I2,I3,I4"},
+      {{"--model", "C", "--inertias", "0.25,0.25,1,x"}, "--inertias I4: 'x' is not a number"},
+      {{"--model", "C", "--inertias", "0.25,0.25,inf,0.375"}, "--inertias: I3 is not finite"},
+      {{"--model", "C", "--torque-limits", "1,0"}, "--torque-limits T2 must be finite and > 0, got 0"},
+      {{"--model", "C", "--torque-limits", "-1,1"}, "--torque-limits T1 must be finite and > 0, got -1"},
+      {{"--model", "C", "--torque-limits", "1,inf"}, "--torque-limits T2 must be finite and > 0, got inf"},
+      {{"--model", "C", "--torque-limits", "1"}, "--torque-limits must be T1,T2"},
+      {{"--inertias", "0.25,0.25,1,0.375"}, "--model is required (or --fleet FILE --vehicle ID)"},
+      {{"--fleet", fleet, "--vehicle", "sc-x"}, "--vehicle: no vehicle 'sc-x' in " + fleet + " (it lists ok)"},
+      {{"--fleet", "/nonexistent-dir/fleet.yaml", "--vehicle", "ok"}, "--fleet: /nonexistent-dir/fleet.yaml: cannot open file"},
+      {{"--fleet", typo, "--vehicle", "ok"}, "--fleet: " + typo + ":5: vehicles[0].torque_limts: unknown key"},
+      {{"--fleet", fleet}, "--fleet needs --vehicle ID"},
+      {{"--vehicle", "ok"}, "--vehicle needs --fleet FILE"},
+      {{"--model", "B", "--vehicle", "ok"}, "--vehicle needs --fleet FILE"},
+      {{"--fleet", fleet, "--vehicle", "ok", "--inertias", "0.5,0.5,2,0.75"}, "--inertias cannot be combined with --fleet"},
+      {{"--fleet", fleet, "--vehicle", "ok", "--torque-limits", "1,1"}, "--torque-limits cannot be combined with --fleet"},
+      {{"--fleet", fleet, "--vehicle", "ok", "--model", "C"}, "--model C contradicts " + fleet + ": vehicle ok is model B"},
+      {{"--fleet", fleet, "--vehicle", "ok", "--model", "Q"}, "--model: unknown model 'Q'"},
+  };
+  for (const Case& c : cases) {
+    std::vector<std::string> args = {"plan", "--psi-deg", "30"};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    std::string what;
+    for (const std::string& a : c.args) what += a + " ";
+    CliRun r = RunCli(args);
+    EXPECT_EQ(r.exit_code, 2) << what << r.out << r.err;
+    EXPECT_NE(r.err.find("retarget plan: " + c.message), std::string::npos) << what << "\n" << r.err;
+    args.push_back("--json");
+    r = RunCli(args);
+    EXPECT_EQ(r.exit_code, 2) << what;
+    const nlohmann::json j = nlohmann::json::parse(r.out, nullptr, false);
+    EXPECT_EQ(j.value("status", ""), "invalid_problem") << what << r.out;
+    EXPECT_NE(j.value("message", "").find(c.message), std::string::npos) << what << r.out;
+  }
+  std::remove(fleet.c_str());
+  std::remove(typo.c_str());
+}
+
 TEST(OfflineCli, HelpShowsTheExitCodeTableAndExitsZero) {
   for (const char* command : {"plan", "sweep"}) {
     const CliRun r = RunCli({command, "--help"});
@@ -183,6 +451,10 @@ TEST(OfflineCommon, Parsers) {
   EXPECT_THROW(ParseModels("A,E"), std::invalid_argument);
   EXPECT_THROW(ParseState("1,2,3"), std::invalid_argument);
   EXPECT_THROW(ParseState("1,2,3,nan"), std::invalid_argument);
+  EXPECT_EQ(ParseInertias(" 0.5, 0.5,2,0.75").I3, 2.0);
+  EXPECT_THROW(ParseInertias("0.25,0.25,1,0.375,1"), std::invalid_argument);
+  EXPECT_EQ(ParseTorqueLimits("0.5,2"), std::make_pair(0.5, 2.0));
+  EXPECT_THROW(ParseTorqueLimits("0.5,nan"), std::invalid_argument);
 }
 
 // `retarget fleet generate`: the file it writes loads with the fleet loader every process uses.

@@ -1,12 +1,16 @@
 #include "offline_common.hpp"
 
+#include "retarget/common/config.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 namespace retarget::tools::offline {
 namespace {
@@ -38,6 +42,14 @@ double ParseNumber(const std::string& text, const std::string& what) {
   }
   if (used != text.size()) throw std::invalid_argument(what + ": '" + text + "' is not a number");
   return value;
+}
+
+core::Model ParseModelOption(const std::string& text) {
+  try {
+    return core::ParseModel(text);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("--model: ") + e.what());
+  }
 }
 
 nlohmann::json Finite(double v) {
@@ -120,7 +132,113 @@ core::State ParseState(const std::string& text) {
   return x;
 }
 
-nlohmann::json SummaryToJson(const planner::PlanSummary& s) {
+core::MassProperties ParseInertias(const std::string& text) {
+  const std::vector<std::string> parts = Split(text, ',');
+  if (parts.size() != 4) {
+    throw std::invalid_argument("--inertias must be I1,I2,I3,I4 (four numbers), got '" + text + "'");
+  }
+  double v[4];
+  for (int i = 0; i < 4; ++i) v[i] = ParseNumber(parts[i], "--inertias I" + std::to_string(i + 1));
+  const core::MassProperties mass{v[0], v[1], v[2], v[3]};
+  try {
+    mass.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("--inertias: ") + e.what());
+  }
+  return mass;
+}
+
+std::pair<double, double> ParseTorqueLimits(const std::string& text) {
+  const std::vector<std::string> parts = Split(text, ',');
+  if (parts.size() != 2) {
+    throw std::invalid_argument("--torque-limits must be T1,T2 (shoulder, elbow or link 2), got '" + text + "'");
+  }
+  double t[2];
+  for (int i = 0; i < 2; ++i) {
+    const std::string name = "--torque-limits T" + std::to_string(i + 1);
+    t[i] = ParseNumber(parts[i], name);
+    if (!(std::isfinite(t[i]) && t[i] > 0.0)) {
+      throw std::invalid_argument(name + " must be finite and > 0, got " + parts[i]);
+    }
+  }
+  return {t[0], t[1]};
+}
+
+ChosenVehicle ChooseVehicle(const VehicleOptions& o) {
+  ChosenVehicle chosen;
+  core::Vehicle& v = chosen.vehicle;
+  if (o.fleet.empty() != o.vehicle_id.empty()) {
+    throw std::invalid_argument(o.fleet.empty() ? "--vehicle needs --fleet FILE (the fleet file it is in)"
+                                                : "--fleet needs --vehicle ID (which vehicle of the file)");
+  }
+  if (o.fleet.empty()) {
+    if (o.model.empty()) {
+      throw std::invalid_argument("--model is required (or --fleet FILE --vehicle ID)");
+    }
+    v.model = ParseModelOption(o.model);
+    if (!o.inertias.empty()) v.mass = ParseInertias(o.inertias);
+    if (!o.torque_limits.empty()) std::tie(v.torque_limit_1, v.torque_limit_2) = ParseTorqueLimits(o.torque_limits);
+    return chosen;
+  }
+  if (!o.inertias.empty() || !o.torque_limits.empty()) {
+    throw std::invalid_argument(std::string(o.inertias.empty() ? "--torque-limits" : "--inertias") +
+                                " cannot be combined with --fleet: the fleet file gives the vehicle's mass "
+                                "properties and torque limits");
+  }
+  config::Fleet fleet;
+  try {
+    fleet = config::LoadFleet(o.fleet);
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(std::string("--fleet: ") + e.what());
+  }
+  const config::VehicleConfig* found = fleet.Find(o.vehicle_id);
+  if (found == nullptr) {
+    std::string ids;
+    for (std::size_t i = 0; i < fleet.vehicles.size() && i < 8; ++i) ids += (i ? ", " : "") + fleet.vehicles[i].id;
+    if (fleet.vehicles.size() > 8) ids += ", ... (" + std::to_string(fleet.vehicles.size()) + " vehicles)";
+    throw std::invalid_argument("--vehicle: no vehicle '" + o.vehicle_id + "' in " + o.fleet +
+                                (ids.empty() ? std::string(" (it lists none)") : " (it lists " + ids + ")"));
+  }
+  v = found->vehicle;
+  chosen.id = found->id;
+  chosen.fleet = o.fleet;
+  chosen.initial_state = found->initial_state;
+  if (!o.model.empty()) {
+    const core::Model given = ParseModelOption(o.model);
+    if (given != v.model) {
+      throw std::invalid_argument("--model " + std::string(core::ModelName(given)) + " contradicts " + o.fleet +
+                                  ": vehicle " + chosen.id + " is model " + std::string(core::ModelName(v.model)) +
+                                  " (omit --model with --fleet)");
+    }
+  }
+  return chosen;
+}
+
+std::string DescribeVehicle(const ChosenVehicle& c) {
+  const core::Vehicle& v = c.vehicle;
+  std::ostringstream out;
+  out << std::setprecision(10);
+  out << "vehicle" << (c.id.empty() ? std::string() : " " + c.id + " of " + c.fleet) << ": model "
+      << core::ModelName(v.model) << ", I1..I4 = " << v.mass.I1 << ", " << v.mass.I2 << ", " << v.mass.I3 << ", "
+      << v.mass.I4 << ", torque limits " << v.torque_limit_1 << ", " << v.torque_limit_2 << "\n";
+  return out.str();
+}
+
+nlohmann::json VehicleToJson(const ChosenVehicle& c) {
+  using nlohmann::json;
+  const core::Vehicle& v = c.vehicle;
+  return json{{"model", std::string(core::ModelName(v.model))},
+              {"I1", v.mass.I1},
+              {"I2", v.mass.I2},
+              {"I3", v.mass.I3},
+              {"I4", v.mass.I4},
+              {"torque_limit_1", v.torque_limit_1},
+              {"torque_limit_2", v.torque_limit_2},
+              {"id", c.id.empty() ? json(nullptr) : json(c.id)},
+              {"fleet", c.fleet.empty() ? json(nullptr) : json(c.fleet)}};
+}
+
+nlohmann::json SummaryToJson(const planner::PlanSummary& s, const ChosenVehicle* chosen) {
   using nlohmann::json;
   json j;
   j["status"] = std::string(planner::PlanStatusName(s.status));
@@ -153,9 +271,10 @@ nlohmann::json SummaryToJson(const planner::PlanSummary& s) {
   j["final_pointing_error_rad"] = Finite(s.final_pointing_error_rad);
   json segments = json::array();
   for (const core::TorqueSegment& seg : s.segments) {
-    segments.push_back({seg.start_time, seg.end_time, seg.u1, seg.u2});
+    segments.push_back({{"start", seg.start_time}, {"end", seg.end_time}, {"u1", seg.u1}, {"u2", seg.u2}});
   }
   j["segments"] = segments;
+  if (chosen != nullptr) j["vehicle"] = VehicleToJson(*chosen);
   if (s.model == core::Model::A || s.model == core::Model::B) {
     j["max_holding_torque_ratio"] = Finite(s.max_holding_torque_ratio);
     j["analytic_check_difference"] = Finite(s.analytic_check_difference);

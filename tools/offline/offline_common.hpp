@@ -7,7 +7,9 @@
 
 #include <cstdint>
 #include <iosfwd>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace retarget::tools::offline {
@@ -29,11 +31,60 @@ std::vector<double> ParseAngleRange(const std::string& text);
 /// std::invalid_argument naming the bad entry.
 core::State ParseState(const std::string& text);
 
+/// --inertias I1,I2,I3,I4: four comma-separated numbers, checked by
+/// core::MassProperties::Validate(). Throws std::invalid_argument "--inertias: ..." naming the
+/// bad entry or Validate()'s reason (e.g. "--inertias: I1 must be > 0, got -1").
+core::MassProperties ParseInertias(const std::string& text);
+
+/// --torque-limits T1,T2: the shoulder and elbow (or link-2) limits, both finite and > 0.
+/// Throws std::invalid_argument "--torque-limits: ..." naming the bad entry.
+std::pair<double, double> ParseTorqueLimits(const std::string& text);
+
+/// How `retarget plan` was told which vehicle to solve: the option texts as given ("" when
+/// absent). Either --model [--inertias] [--torque-limits] (defaults: the paper's inertias,
+/// unit torque limits) or --fleet FILE --vehicle ID [--model M] (the vehicle as every process
+/// reads it, config::LoadFleet; --model, if given, must be the file's).
+struct VehicleOptions {
+  std::string model;
+  std::string inertias;
+  std::string torque_limits;
+  std::string fleet;
+  std::string vehicle_id;
+};
+
+/// The vehicle chosen by VehicleOptions.
+struct ChosenVehicle {
+  core::Vehicle vehicle;
+  std::string id;     ///< the fleet's id; "" when given by options
+  std::string fleet;  ///< the fleet file; "" when given by options
+  /// The fleet file's initial_state of the vehicle (the state it starts the simulation in);
+  /// nullopt when given by options.
+  std::optional<core::State> initial_state;
+};
+
+/// Resolves VehicleOptions. Throws std::invalid_argument naming the option and the reason: a
+/// missing --model, --fleet without --vehicle (or the reverse), --fleet with --inertias or
+/// --torque-limits, a bad value, a fleet file that cannot be read or is invalid (the
+/// loader's "FILE:LINE: KEY: what"), an id not in the file, a --model the file contradicts.
+ChosenVehicle ChooseVehicle(const VehicleOptions& options);
+
+/// One line naming the vehicle: "vehicle sc-c of FILE: model C, I1..I4 = ..., torque limits
+/// ..." (or "vehicle: model C, ..." when given by options).
+std::string DescribeVehicle(const ChosenVehicle& chosen);
+
+/// The vehicle as JSON: model, I1, I2, I3, I4, torque_limit_1, torque_limit_2, id and fleet
+/// (null when given by options).
+nlohmann::json VehicleToJson(const ChosenVehicle& chosen);
+
 /// The summary as one JSON object: status, message, model, psi_deg, distance (null for a
 /// pure direction), tf, u1_switch_times, u2_switch_times, u1_initial, u2_initial,
 /// final_state, initial_costate, boundary_residual, residuals, hamiltonian_max_abs,
-/// switching_sign_violation, points_at_target, segments, solve_time_ms, integrations, ...
-nlohmann::json SummaryToJson(const planner::PlanSummary& summary);
+/// switching_sign_violation, points_at_target, solve_time_ms, integrations, ...; `segments`:
+/// PlanSummary::segments (the schedule the planner node publishes) as objects {start, end,
+/// u1, u2} in plan time, u the torque over its limit; and `vehicle` (VehicleToJson) when
+/// `chosen` is given.
+nlohmann::json SummaryToJson(const planner::PlanSummary& summary,
+                             const ChosenVehicle* chosen = nullptr);
 
 /// Writes the summary's sampled trajectory as CSV: t, x1..x4, u1, u2, H_u1, H_u2 (ours:
 /// lambda^T g_i), their rates, the paper's H_u1, H_u2 of Eqs. (16)-(17) (ours times

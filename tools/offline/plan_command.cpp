@@ -17,7 +17,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 struct PlanArgs {
-  std::string model;
+  VehicleOptions vehicle;
   double psi_deg = 0.0;
   std::string distance = "100";
   std::string initial_state;
@@ -28,10 +28,17 @@ struct PlanArgs {
 
 int RunPlan(const PlanArgs& args) {
   planner::PlanningProblem problem;
+  ChosenVehicle chosen;
   try {
-    problem.vehicle.model = core::ParseModel(args.model);
+    chosen = ChooseVehicle(args.vehicle);
+    problem.vehicle = chosen.vehicle;
     problem.target.distance = ParseDistance(args.distance);
-    if (!args.initial_state.empty()) problem.initial_state = ParseState(args.initial_state);
+    // A fleet vehicle starts where the file puts it (as the simulator starts it), unless told.
+    if (!args.initial_state.empty()) {
+      problem.initial_state = ParseState(args.initial_state);
+    } else if (chosen.initial_state) {
+      problem.initial_state = *chosen.initial_state;
+    }
   } catch (const std::exception& e) {
     if (args.json) {
       std::cout << nlohmann::json{{"status", "invalid_problem"}, {"optimal", false},
@@ -53,9 +60,9 @@ int RunPlan(const PlanArgs& args) {
   }
   const planner::PlanSummary summary = planner::Solve(problem, options);
   if (args.json) {
-    std::cout << SummaryToJson(summary).dump() << std::endl;
+    std::cout << SummaryToJson(summary, &chosen).dump() << std::endl;
   } else {
-    std::cout << summary.FullReport();
+    std::cout << DescribeVehicle(chosen) << summary.FullReport();
   }
   // The problem comes from the options alone: one the planner refuses is a usage error.
   if (summary.status == planner::PlanStatus::kInvalidProblem) {
@@ -71,14 +78,25 @@ void AddPlanCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<PlanArgs>();
   CLI::App* cmd = app.add_subcommand(
       "plan", "Solve one minimum-time pointing problem offline (no DDS) and print the plan");
-  cmd->add_option("--model", args->model, "Pointing model A, B, C or D (paper Sec. II)")->required();
+  cmd->add_option("--model", args->vehicle.model,
+                  "Pointing model A, B, C or D (paper Sec. II); required unless --fleet gives it");
+  cmd->add_option("--inertias", args->vehicle.inertias,
+                  "Mass properties I1,I2,I3,I4 (paper Sec. II; I3 >= I1 > 0, I2 > 0, I4 >= 0, "
+                  "I2 I3 > I4^2); default the paper's 0.25,0.25,1,0.375");
+  cmd->add_option("--torque-limits", args->vehicle.torque_limits,
+                  "Torque limits T1,T2 of the shoulder and of the elbow (or link 2), > 0; default 1,1");
+  cmd->add_option("--fleet", args->vehicle.fleet,
+                  "With --vehicle: solve a vehicle of this fleet file (the format of vehicles.yaml, SI "
+                  "links included), starting at its initial_state; excludes --inertias, --torque-limits");
+  cmd->add_option("--vehicle", args->vehicle.vehicle_id, "With --fleet: the id of the vehicle to solve");
   cmd->add_option("--psi-deg", args->psi_deg, "Target angle Psi in degrees (any sign and size)")
       ->required();
   cmd->add_option("--distance", args->distance,
                   "Target distance R in units of L1 (> 1), or 'inf' for a direction")
       ->capture_default_str();
   cmd->add_option("--initial-state", args->initial_state,
-                  "Initial state x1,x2,x3,x4 (rad, rad per time unit); default rest");
+                  "Initial state x1,x2,x3,x4 (rad, rad per time unit); default rest at zero "
+                  "angles, or with --fleet the vehicle's initial_state");
   cmd->add_flag("--json", args->json, "Print one JSON object on stdout instead of the report");
   cmd->add_flag("--mbc-first", args->mbc_first,
                 "Run the minimizing-boundary-condition method (Sec. IV) first, as the paper does");
