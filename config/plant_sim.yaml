@@ -18,6 +18,30 @@ telemetry:
   # (one write instead of 8; ~1.3 kB, one Ethernet frame). 1 = one sample per vehicle.
   group_size: 8
 
+# Simulated sensor faults of every vehicle of this plant (README, "Simulator faults"). Only the
+# telemetry is affected (its state and pointing_error_rad are the measured ones); the integrated
+# state is the true one. A locked joint (model A's elbow, B's shoulder) is published as simulated.
+sensor:
+  # Standard deviation of the Gaussian noise on each published joint angle (rad) and rate
+  # (rad/time unit); 0 = none.
+  angle_noise_std_rad: 0
+  rate_noise_std: 0
+  # Constant bias added to each published joint angle (rad) and rate (rad/time unit).
+  angle_bias_rad: 0
+  rate_bias: 0
+  # Noise seed: the same seed, fleet and telemetry instants publish the same noise.
+  seed: 1
+
+# Simulated actuator faults of every vehicle of this plant. Telemetry's applied_u still says
+# what was commanded.
+actuators:
+  # Fraction of the commanded torque the shoulder (joint 1) and the elbow (joint 2; model D:
+  # the torque on link 2) deliver, in (0, 1]: below 1 a weak actuator.
+  joint1_torque_scale: 1.0
+  joint2_torque_scale: 1.0
+  # A joint that delivers no torque at all: none, 1 or 2.
+  stuck_joint: none
+
 integrator:
   # adams: Adams-Moulton with fixed-point iteration (non-stiff; the right choice here).
   # bdf:   BDF with Newton, dense linear solver and the analytic Jacobian (cross-check).

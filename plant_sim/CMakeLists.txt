@@ -9,6 +9,7 @@ add_library(retarget_sim
   src/plant_simulation.cpp
   src/settings.cpp
   src/analytic_slew.cpp
+  src/faults.cpp
 )
 target_include_directories(retarget_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(retarget_sim
@@ -27,6 +28,7 @@ if(BUILD_TESTING)
     tests/plant_simulation_test.cpp
     tests/settings_test.cpp
     tests/analytic_slew_test.cpp
+    tests/faults_test.cpp
   )
   target_link_libraries(retarget_sim_test PRIVATE retarget_sim GTest::gtest_main)
   target_compile_definitions(retarget_sim_test PRIVATE

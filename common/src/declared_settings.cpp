@@ -156,6 +156,29 @@ const SettingsScheme& PlantSimScheme() {
                    "Vehicles per telemetry batch: one DDS sample (and writer) per group of this many vehicles and "
                    "instant, instead of one per vehicle. 8 samples (~1.3 kB) fit one Ethernet frame, so a lost "
                    "packet costs at most 8 vehicles one sample; 1 is one sample per vehicle.")
+          .Number("sensor.angle_noise_std_rad", 0.0, AtLeast(0), AtMost(1), "rad",
+                  "Simulated sensor: standard deviation of the Gaussian noise added to every published joint angle "
+                  "(telemetry state x1, x3; a locked joint's is published as simulated). Only the telemetry is "
+                  "noisy: the integrated (true) state is not. 0 = none.")
+          .Number("sensor.rate_noise_std", 0.0, AtLeast(0), AtMost(1e3), "rad/time unit",
+                  "Simulated sensor: standard deviation of the Gaussian noise added to every published joint rate "
+                  "(x2, x4). 0 = none.")
+          .Number("sensor.angle_bias_rad", 0.0, AtLeast(-1), AtMost(1), "rad",
+                  "Simulated sensor: constant bias added to every published joint angle.")
+          .Number("sensor.rate_bias", 0.0, AtLeast(-1e3), AtMost(1e3), "rad/time unit",
+                  "Simulated sensor: constant bias added to every published joint rate.")
+          .Integer("sensor.seed", 1, 0, 2147483647, "-",
+                   "Seed of the sensor noise: a run with the same seed, fleet and telemetry instants publishes the "
+                   "same noise (each vehicle has its own stream, made from the seed and its id).")
+          .Number("actuators.joint1_torque_scale", 1.0, Above(0), AtMost(1), "-",
+                  "Simulated weak actuator: the shoulder (u1) delivers this fraction of the commanded torque. "
+                  "Telemetry's applied_u still says what was commanded. 1 = nominal.")
+          .Number("actuators.joint2_torque_scale", 1.0, Above(0), AtMost(1), "-",
+                  "Simulated weak actuator: the elbow (u2; model D: the torque on link 2) delivers this fraction "
+                  "of the commanded torque. 1 = nominal.")
+          .Choice("actuators.stuck_joint", "none", {"none", "1", "2"},
+                  "Simulated stuck actuator: this joint (1 shoulder, 2 elbow) delivers no torque at all, whatever "
+                  "is commanded. A locked joint (model A's elbow, B's shoulder) is held by its lock either way.")
           .Choice("integrator.method", "adams", {"adams", "bdf"},
                   "adams: Adams-Moulton with fixed-point iteration (non-stiff; the right choice here). bdf: BDF "
                   "with Newton, dense linear solver and the analytic Jacobian (cross-check).")

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 #include <utility>
 
 namespace retarget::sim {
@@ -22,15 +23,20 @@ bool TargetValid(const core::Target& target, std::string* error) {
 
 }  // namespace
 
-PlantSimulation::PlantSimulation(IntegratorOptions options, CommandLimits limits)
-    : options_(options), limits_(limits) {}
+PlantSimulation::PlantSimulation(IntegratorOptions options, CommandLimits limits, SimulatedFaults faults)
+    : options_(options), limits_(limits), faults_(faults) {
+  std::string error;
+  if (!faults_.IsValid(&error)) throw std::invalid_argument("plant faults: " + error);
+}
 
 void PlantSimulation::AddVehicle(std::string id, core::Vehicle vehicle, core::State initial_state,
                                  double start_time) {
   if (id.empty()) throw std::invalid_argument("vehicle id is empty");
   if (IndexOf(id) != size()) throw std::invalid_argument("duplicate vehicle id '" + id + "'");
-  VehicleSimulator simulator(std::move(id), vehicle, initial_state, options_, limits_, start_time);
-  vehicles_.push_back(Slot{std::move(simulator), core::Target{kNaN, kNaN}, 0, false});
+  Sensor sensor(faults_.sensor, id);
+  VehicleSimulator simulator(std::move(id), vehicle, initial_state, options_, limits_, start_time,
+                             faults_.actuators);
+  vehicles_.push_back(Slot{std::move(simulator), std::move(sensor), core::Target{kNaN, kNaN}, 0, false});
 }
 
 CommandOutcome PlantSimulation::HandleCommand(const Command& command, double time) {
@@ -95,7 +101,8 @@ TelemetrySample PlantSimulation::Sample(std::size_t index) {
   sample.vehicle_id = sim.id();
   sample.sim_time = sim.time();
   sample.model = sim.vehicle().model;
-  sample.state = sim.state();
+  sample.true_state = sim.state();
+  sample.state = slot.sensor.Measure(sample.true_state, sample.model);
   sample.applied_u = sim.applied_control();
   const double holding = sim.holding_torque();
   if (sample.model == core::Model::B) sample.holding_torque[0] = holding;
@@ -106,8 +113,9 @@ TelemetrySample PlantSimulation::Sample(std::size_t index) {
   sample.active_command_id = sim.active_command_id();
   sample.active_request_id = slot.request_id;
   sample.target = slot.target;
-  sample.pointing_error_rad =
-      std::isnan(slot.target.angle_rad) ? kNaN : core::PointingError(slot.target, sample.state);
+  const bool no_target = std::isnan(slot.target.angle_rad);
+  sample.pointing_error_rad = no_target ? kNaN : core::PointingError(slot.target, sample.state);
+  sample.true_pointing_error_rad = no_target ? kNaN : core::PointingError(slot.target, sample.true_state);
   return sample;
 }
 

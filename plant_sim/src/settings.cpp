@@ -2,6 +2,7 @@
 
 #include "retarget/common/declared_settings.hpp"
 
+#include <cstdint>
 #include <stdexcept>
 
 namespace retarget::sim {
@@ -29,6 +30,21 @@ PlantSimSettings LoadPlantSimSettings(const config::SettingValues& v) {
   out.limits.max_segments = static_cast<std::size_t>(v.Integer("commands.max_segments"));
   out.limits.max_horizon = v.Number("commands.max_horizon");
 
+  SensorNoise& sensor = out.faults.sensor;
+  sensor.angle_std_rad = v.Number("sensor.angle_noise_std_rad");
+  sensor.rate_std = v.Number("sensor.rate_noise_std");
+  sensor.angle_bias_rad = v.Number("sensor.angle_bias_rad");
+  sensor.rate_bias = v.Number("sensor.rate_bias");
+  sensor.seed = static_cast<std::uint64_t>(v.Integer("sensor.seed"));
+  ActuatorFaults& actuators = out.faults.actuators;
+  actuators.torque_scale[0] = v.Number("actuators.joint1_torque_scale");
+  actuators.torque_scale[1] = v.Number("actuators.joint2_torque_scale");
+  try {
+    actuators.stuck_joint = ParseJoint(v.String("actuators.stuck_joint"));
+  } catch (const std::invalid_argument& e) {
+    v.Fail("actuators.stuck_joint", e.what());
+  }
+
   out.duration_s = v.Number("run.duration_s");
   out.fleet_file = v.String("fleet_file");
   out.security_dir = v.String("security_dir");
@@ -37,6 +53,8 @@ PlantSimSettings LoadPlantSimSettings(const config::SettingValues& v) {
   std::string error;
   if (!integ.IsValid(&error)) v.Fail("integrator", error);
   if (!out.limits.IsValid(&error)) v.Fail("commands", error);
+  if (!out.faults.sensor.IsValid(&error)) v.Fail("sensor", error);
+  if (!out.faults.actuators.IsValid(&error)) v.Fail("actuators", error);
   return out;
 }
 

@@ -120,10 +120,12 @@ struct VehicleSimulator::Impl {
   core::Vehicle vehicle;
   IntegratorOptions options;
   CommandLimits limits;
+  ActuatorFaults faults;
 
   double time = 0.0;
   core::State state = core::State::Zero();
-  core::Control control = core::Control::Zero();  // applied on [time, NextBoundary())
+  core::Control control = core::Control::Zero();  // commanded on [time, NextBoundary())
+  core::Control delivered = core::Control::Zero();  // faults.Delivered(control): what the dynamics see
   std::vector<Segment> pending;                   // ascending; pending[0] may be active
   std::uint64_t active_command_id = 0;
   double peak_holding_torque = 0.0;
@@ -216,7 +218,7 @@ struct VehicleSimulator::Impl {
     const double* in = N_VGetArrayPointer(y_in);
     double* out = N_VGetArrayPointer(ydot);
     const core::State x(in[0], in[1], in[2], in[3]);
-    const core::State f = core::StateDerivative(self->vehicle, x, self->control);
+    const core::State f = core::StateDerivative(self->vehicle, x, self->delivered);
     for (int i = 0; i < 4; ++i) out[i] = f(i);
     ++self->stats.rhs_evaluations;
     return std::isfinite(f.sum()) ? 0 : 1;  // > 0: recoverable, CVODE retries smaller
@@ -227,7 +229,7 @@ struct VehicleSimulator::Impl {
     auto* self = static_cast<Impl*>(user_data);
     const double* in = N_VGetArrayPointer(y_in);
     const core::State x(in[0], in[1], in[2], in[3]);
-    const core::StateJacobian J = core::StateJacobianOf(self->vehicle, x, self->control);
+    const core::StateJacobian J = core::StateJacobianOf(self->vehicle, x, self->delivered);
     for (int col = 0; col < 4; ++col) {
       for (int row = 0; row < 4; ++row) SM_ELEMENT_D(jac, row, col) = J(row, col);
     }
@@ -256,13 +258,14 @@ struct VehicleSimulator::Impl {
     }
     if (next != control) {
       control = next;
+      delivered = faults.Delivered(next);
       restart_needed = true;
     }
     TrackHoldingTorque(state);
   }
 
   double HoldingTorqueAt(const core::State& x) const {
-    return core::HoldingTorque(vehicle, x, control);
+    return core::HoldingTorque(vehicle, x, delivered);
   }
 
   void TrackHoldingTorque(const core::State& x) {
@@ -335,7 +338,7 @@ struct VehicleSimulator::Impl {
 
 VehicleSimulator::VehicleSimulator(std::string id, core::Vehicle vehicle,
                                    core::State initial_state, IntegratorOptions options,
-                                   CommandLimits limits, double start_time)
+                                   CommandLimits limits, double start_time, ActuatorFaults faults)
     : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
   s.id = std::move(id);
@@ -348,6 +351,7 @@ VehicleSimulator::VehicleSimulator(std::string id, core::Vehicle vehicle,
   std::string error;
   if (!options.IsValid(&error)) throw std::invalid_argument(who + "integrator " + error);
   if (!limits.IsValid(&error)) throw std::invalid_argument(who + "command limits " + error);
+  if (!faults.IsValid(&error)) throw std::invalid_argument(who + "actuator faults: " + error);
   if (!std::isfinite(start_time)) throw std::invalid_argument(who + "start time is not finite");
   for (int i = 0; i < 4; ++i) {
     if (!std::isfinite(initial_state(i))) {
@@ -366,6 +370,8 @@ VehicleSimulator::VehicleSimulator(std::string id, core::Vehicle vehicle,
   s.vehicle = vehicle;
   s.options = options;
   s.limits = limits;
+  s.faults = faults;
+  s.delivered = s.faults.Delivered(s.control);
   s.time = start_time;
   s.state = initial_state;
   s.CreateIntegrator();
@@ -508,6 +514,15 @@ core::Control VehicleSimulator::applied_control() const {
   if (impl_->vehicle.model == core::Model::B) u(0) = 0.0;
   return u;
 }
+
+core::Control VehicleSimulator::delivered_control() const {
+  core::Control u = impl_->delivered;
+  if (impl_->vehicle.model == core::Model::A) u(1) = 0.0;
+  if (impl_->vehicle.model == core::Model::B) u(0) = 0.0;
+  return u;
+}
+
+const ActuatorFaults& VehicleSimulator::actuator_faults() const { return impl_->faults; }
 
 const std::vector<Segment>& VehicleSimulator::pending_segments() const { return impl_->pending; }
 std::uint64_t VehicleSimulator::active_command_id() const { return impl_->active_command_id; }

@@ -51,6 +51,8 @@ integrator:
 commands: {max_segments: 12, max_horizon: 300}
 run: {duration_s: 42}
 fleet_file: other.yaml
+sensor: {angle_noise_std_rad: 1.0e-5, rate_noise_std: 1.0e-4, angle_bias_rad: -2.0e-5, rate_bias: 3.0e-4, seed: 77}
+actuators: {joint1_torque_scale: 0.9, joint2_torque_scale: 0.5, stuck_joint: 2}
 )", "test.yaml"));
   EXPECT_EQ(s.real_time_factor, 7.5);
   EXPECT_TRUE(s.as_fast_as_possible);
@@ -64,6 +66,16 @@ fleet_file: other.yaml
   EXPECT_EQ(s.limits.max_horizon, 300.0);
   EXPECT_EQ(s.duration_s, 42.0);
   EXPECT_EQ(s.fleet_file, "other.yaml");
+  EXPECT_EQ(s.faults.sensor.angle_std_rad, 1e-5);
+  EXPECT_EQ(s.faults.sensor.rate_std, 1e-4);
+  EXPECT_EQ(s.faults.sensor.angle_bias_rad, -2e-5);
+  EXPECT_EQ(s.faults.sensor.rate_bias, 3e-4);
+  EXPECT_EQ(s.faults.sensor.seed, 77u);
+  EXPECT_EQ(s.faults.actuators.torque_scale[0], 0.9);
+  EXPECT_EQ(s.faults.actuators.torque_scale[1], 0.5);
+  EXPECT_EQ(s.faults.actuators.stuck_joint, Joint::kElbow);
+  EXPECT_EQ(LoadPlantSimSettings(config::Settings::Parse("actuators: {stuck_joint: 1}", "t.yaml")).faults.actuators.stuck_joint,
+            Joint::kShoulder);
 }
 
 TEST(PlantSimSettingsTest, EmptyFileGivesDefaults) {
@@ -100,6 +112,22 @@ TEST(PlantSimSettingsTest, BadValuesNameFileLineAndKey) {
   EXPECT_THAT(ErrorOf("as_fast_as_possible: maybe"),
               HasSubstr("plant_sim.yaml:1: as_fast_as_possible: expected true or false"));
   EXPECT_THAT(ErrorOf("fleet_file: ''"), HasSubstr("plant_sim.yaml:1: fleet_file: must not be empty"));
+  // Simulated faults (issue 13): a negative std, a scale outside (0, 1], an unknown joint.
+  EXPECT_EQ(ErrorOf("sensor: {angle_noise_std_rad: -1.0e-5}"),
+            "plant_sim.yaml:1: sensor.angle_noise_std_rad: must be >= 0, got -1.0e-5 (declared range [0, 1])");
+  EXPECT_THAT(ErrorOf("sensor:\n  rate_noise_std: -1"),
+              HasSubstr("plant_sim.yaml:2: sensor.rate_noise_std: must be >= 0, got -1"));
+  EXPECT_THAT(ErrorOf("sensor: {seed: -3}"), HasSubstr("plant_sim.yaml:1: sensor.seed: must be >= 0, got -3"));
+  EXPECT_EQ(ErrorOf("actuators: {joint1_torque_scale: 0}"),
+            "plant_sim.yaml:1: actuators.joint1_torque_scale: must be > 0, got 0 (declared range (0, 1])");
+  EXPECT_THAT(ErrorOf("actuators: {joint2_torque_scale: 1.1}"),
+              HasSubstr("plant_sim.yaml:1: actuators.joint2_torque_scale: must be <= 1, got 1.1"));
+  EXPECT_THAT(ErrorOf("actuators: {joint2_torque_scale: -0.5}"),
+              HasSubstr("plant_sim.yaml:1: actuators.joint2_torque_scale: must be > 0, got -0.5"));
+  EXPECT_THAT(ErrorOf("actuators: {stuck_joint: 3}"), HasSubstr("plant_sim.yaml:1: actuators.stuck_joint: unknown value '3'"));
+  EXPECT_THAT(ErrorOf("actuators: {stuck_joint: 3}"), HasSubstr("expected one of: none, 1, 2"));
+  EXPECT_THAT(ErrorOf("actuators: {stuck_joint: elbow}"),
+              HasSubstr("plant_sim.yaml:1: actuators.stuck_joint: unknown value 'elbow'"));
 }
 
 TEST(PlantSimSettingsTest, UnknownKeysAreErrorsWithASuggestion) {
@@ -129,6 +157,14 @@ TEST(PlantSimSettingsTest, EveryDeclaredSettingIsReadAndTheDefaultsAgree) {
   EXPECT_EQ(loaded.limits.max_horizon, defaults.limits.max_horizon);
   EXPECT_EQ(loaded.duration_s, defaults.duration_s);
   EXPECT_EQ(loaded.fleet_file, defaults.fleet_file);
+  EXPECT_EQ(loaded.faults.sensor.angle_std_rad, defaults.faults.sensor.angle_std_rad);
+  EXPECT_EQ(loaded.faults.sensor.rate_std, defaults.faults.sensor.rate_std);
+  EXPECT_EQ(loaded.faults.sensor.angle_bias_rad, defaults.faults.sensor.angle_bias_rad);
+  EXPECT_EQ(loaded.faults.sensor.rate_bias, defaults.faults.sensor.rate_bias);
+  EXPECT_EQ(loaded.faults.sensor.seed, defaults.faults.sensor.seed);
+  EXPECT_EQ(loaded.faults.actuators.torque_scale, defaults.faults.actuators.torque_scale);
+  EXPECT_EQ(loaded.faults.actuators.stuck_joint, defaults.faults.actuators.stuck_joint);
+  EXPECT_FALSE(loaded.faults.any());  // no faults unless configured
 }
 
 }  // namespace

@@ -27,8 +27,20 @@ std::uint64_t Nanoseconds(Clock::duration d) {
 
 sim::PlantSimulation BuildPlant(const config::Fleet& fleet, const sim::PlantSimSettings& settings) {
   if (fleet.vehicles.empty()) throw std::invalid_argument("plant_sim: the fleet has no vehicles");
-  sim::PlantSimulation plant(settings.integrator, settings.limits);
+  sim::PlantSimulation plant(settings.integrator, settings.limits, settings.faults);
   for (const config::VehicleConfig& v : fleet.vehicles) plant.AddVehicle(v.id, v.vehicle, v.initial_state);
+  const sim::SensorNoise& n = settings.faults.sensor;
+  if (n.any()) {
+    log::Warn("simulated sensor noise on every vehicle: telemetry angles +{:g} rad bias, {:g} rad std; rates +{:g} "
+              "bias, {:g} std (rad/time unit); seed {}. Telemetry's state and pointing_error_rad are measured, not true",
+              n.angle_bias_rad, n.angle_std_rad, n.rate_bias, n.rate_std, n.seed);
+  }
+  const sim::ActuatorFaults& a = settings.faults.actuators;
+  if (a.any()) {
+    log::Warn("simulated actuator faults on every vehicle: joint 1 delivers {:g} x, joint 2 {:g} x the commanded "
+              "torque; stuck joint: {}",
+              a.torque_scale[0], a.torque_scale[1], sim::JointName(a.stuck_joint));
+  }
   return plant;
 }
 
@@ -367,7 +379,8 @@ double PlantSimNode::IntegrateShare() const {
 
 void PlantSimNode::ApplyCommand(const msg::TorqueCommand& m, double sim_now) {
   const sim::Command command = FromMessage(m);
-  // Pointing error of the vehicle to the command's target, for the status; 0 if unknown.
+  // Pointing error of the vehicle's true state to the command's target, for the status (no
+  // sensor noise: the telemetry's noise stream must not depend on command timing); 0 if unknown.
   auto pointing_error = [&]() {
     const std::size_t index = plant_.IndexOf(command.vehicle_id);
     if (index >= plant_.size() || plant_.faulted(index)) return 0.0;

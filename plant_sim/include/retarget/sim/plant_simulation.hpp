@@ -1,8 +1,10 @@
 // The plant: every configured vehicle, each its own VehicleSimulator, plus what the
-// telemetry needs beyond the physics (the active target and request of the last command).
+// telemetry needs beyond the physics (the active target and request of the last command, the
+// telemetry sensor with its noise and bias: faults.hpp).
 // DDS-free: the plant_sim node feeds it TorqueCommand contents and publishes its samples.
 #pragma once
 
+#include "retarget/sim/faults.hpp"
 #include "retarget/sim/vehicle_simulator.hpp"
 
 #include <array>
@@ -26,13 +28,20 @@ struct Command {
   std::vector<Segment> segments;  ///< simulation time; replaces every pending segment
 };
 
-/// One telemetry sample of one vehicle (the content of retarget::msg::Telemetry).
+/// One telemetry sample of one vehicle (the content of retarget::msg::Telemetry, less the true
+/// state and error, which stay in the simulator).
 struct TelemetrySample {
   std::string vehicle_id;
   double sim_time = 0.0;  ///< time unit
   core::Model model = core::Model::C;
-  core::State state = core::State::Zero();            ///< Eq. (2)
-  core::Control applied_u = core::Control::Zero();    ///< normalised; locked joint 0
+  /// The measured state, Eq. (2): true_state plus the sensor's bias and noise (equal to it,
+  /// bit for bit, when the plant has no sensor noise). This is what is published.
+  core::State state = core::State::Zero();
+  /// The simulated (true) state; never published.
+  core::State true_state = core::State::Zero();
+  /// Normalised torque commanded (in force now); locked joint 0. A weak or stuck actuator
+  /// delivers less (VehicleSimulator::delivered_control); the sample says what was commanded.
+  core::Control applied_u = core::Control::Zero();
   /// Torque of the shoulder lock (model B, Eq. (32)) and of the elbow lock (model A,
   /// Eq. (29)), torque unit; 0 for a free joint.
   std::array<double, 2> holding_torque{0.0, 0.0};
@@ -43,9 +52,11 @@ struct TelemetrySample {
   std::uint64_t active_request_id = 0;
   /// Target of the last accepted command; angle and distance NaN before any command.
   core::Target target;
-  /// core::PointingError to `target`, rad (0 on target, +-pi pointing away); NaN before
-  /// any command set a target.
+  /// core::PointingError of the measured `state` to `target`, rad (0 on target, +-pi
+  /// pointing away); NaN before any command set a target. Published.
   double pointing_error_rad = 0.0;
+  /// The same of true_state (equal to pointing_error_rad without sensor noise); never published.
+  double true_pointing_error_rad = 0.0;
 };
 
 /// A vehicle whose integration failed (IntegrationError); it is no longer advanced,
@@ -58,8 +69,10 @@ struct VehicleFault {
 /// Every vehicle of the plant.
 class PlantSimulation {
  public:
-  /// Every vehicle added later uses these options and limits (validated by AddVehicle).
-  explicit PlantSimulation(IntegratorOptions options = {}, CommandLimits limits = {});
+  /// Every vehicle added later uses these options, limits and faults (the options and limits
+  /// validated by AddVehicle). Throws std::invalid_argument when the faults are invalid.
+  explicit PlantSimulation(IntegratorOptions options = {}, CommandLimits limits = {},
+                           SimulatedFaults faults = {});
 
   /// Adds a vehicle at simulation time `start_time` (normally 0). Throws
   /// std::invalid_argument on a duplicate or empty id or anything VehicleSimulator refuses.
@@ -78,7 +91,8 @@ class PlantSimulation {
   std::vector<VehicleFault> AdvanceTo(double time);
 
   /// Telemetry of vehicle `index` at its current time; restarts its peak holding torque.
-  /// Throws std::out_of_range on a bad index.
+  /// With sensor noise each call draws the vehicle's next noise (one call per telemetry
+  /// instant keeps a run reproducible). Throws std::out_of_range on a bad index.
   TelemetrySample Sample(std::size_t index);
 
   std::size_t size() const { return vehicles_.size(); }
@@ -88,16 +102,20 @@ class PlantSimulation {
   std::size_t IndexOf(std::string_view id) const;
   /// True once the vehicle's integration failed.
   bool faulted(std::size_t index) const;
+  /// The faults every vehicle was built with.
+  const SimulatedFaults& faults() const { return faults_; }
 
  private:
   struct Slot {
     VehicleSimulator simulator;
+    Sensor sensor;
     core::Target target;
     std::uint64_t request_id = 0;
     bool faulted = false;
   };
   IntegratorOptions options_;
   CommandLimits limits_;
+  SimulatedFaults faults_;
   std::vector<Slot> vehicles_;
 };
 

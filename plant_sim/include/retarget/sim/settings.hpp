@@ -29,6 +29,11 @@ struct PlantSimSettings {
   IntegratorOptions integrator;
   /// Keys commands.max_segments, commands.max_horizon.
   CommandLimits limits{64, 10000.0};
+  /// Simulated sensor and actuator faults of every vehicle (faults.hpp): keys
+  /// sensor.angle_noise_std_rad, sensor.rate_noise_std, sensor.angle_bias_rad,
+  /// sensor.rate_bias, sensor.seed, actuators.joint1_torque_scale,
+  /// actuators.joint2_torque_scale, actuators.stuck_joint ("none" | "1" | "2"). Default: none.
+  SimulatedFaults faults;
   /// Wall seconds after which the process exits by itself; 0 = until SIGINT/SIGTERM
   /// (key run.duration_s).
   double duration_s = 0.0;

@@ -13,12 +13,18 @@
 // needs). The torque the lock supplies, Eq. (29) for A and Eq. (32) for B, is reported and
 // flagged when beyond that joint's torque limit (the paper notes it is for model B).
 //
+// Actuator faults (faults.hpp, default none): a weak joint delivers a fraction of the commanded
+// torque, a stuck joint none. The equations of motion (and the lock's torque) see the delivered
+// torque; applied_control() and the command stay what was commanded, as a real vehicle knows
+// only what it was told to do. state() is always the true, integrated state.
+//
 // No DDS in here (PX4 shape: this is the algorithm; plant_sim_node.hpp is the shell).
 // Not thread-safe: one thread drives one simulator.
 #pragma once
 
 #include "retarget/core/dynamics.hpp"
 #include "retarget/core/propagate.hpp"
+#include "retarget/sim/faults.hpp"
 
 #include <cstddef>
 #include <cstdint>
@@ -128,10 +134,11 @@ class VehicleSimulator {
   /// Starts at simulation time start_time in initial_state with zero torque.
   /// Throws std::invalid_argument (message names the vehicle id) when the vehicle fails
   /// core::Vehicle::Validate, the state or start time is not finite, the locked joint of
-  /// model A (theta2') or B (theta1') has a non-zero rate, or options or limits are invalid.
+  /// model A (theta2') or B (theta1') has a non-zero rate, or options, limits or faults are
+  /// invalid. `faults`: what the joints deliver of the commanded torque (default: all of it).
   VehicleSimulator(std::string id, core::Vehicle vehicle, core::State initial_state,
                    IntegratorOptions options = {}, CommandLimits limits = {},
-                   double start_time = 0.0);
+                   double start_time = 0.0, ActuatorFaults faults = {});
   ~VehicleSimulator();
   VehicleSimulator(VehicleSimulator&&) noexcept;
   VehicleSimulator& operator=(VehicleSimulator&&) noexcept;
@@ -160,11 +167,18 @@ class VehicleSimulator {
   const core::Vehicle& vehicle() const;
   /// Simulation time, time unit.
   double time() const;
-  /// x = (theta1, theta1', theta2, theta2') at time(), Eq. (2).
+  /// x = (theta1, theta1', theta2, theta2') at time(), Eq. (2): the true state (sensor noise
+  /// is added only to the telemetry, PlantSimulation::Sample).
   const core::State& state() const;
-  /// Normalised torque applied from time() on (right-continuous at a segment boundary);
-  /// the locked joint's entry is 0 (models A, B).
+  /// Normalised torque commanded from time() on (right-continuous at a segment boundary);
+  /// the locked joint's entry is 0 (models A, B). Without actuator faults it is also the
+  /// torque delivered.
   core::Control applied_control() const;
+  /// Normalised torque the joints deliver from time() on: applied_control() through the
+  /// actuator faults (equal to it without faults).
+  core::Control delivered_control() const;
+  /// The actuator faults given at construction.
+  const ActuatorFaults& actuator_faults() const;
   /// Segments not yet finished (the one being applied first), simulation time.
   const std::vector<Segment>& pending_segments() const;
   /// Command whose segments (or hold) are in force; 0 before any.

@@ -6,7 +6,8 @@
 //         so the newest command of a previous run (which the writer keeps for durable
 //         readers) is in another time base and must never be executed.
 // Writes: retarget/telemetry (Telemetry of every vehicle at each sample time, a fixed rate in
-//         simulation time, in batches: one TelemetryBatch and one writer per group of
+//         simulation time; its state and pointing error are the measured ones, with the
+//         configured sensor noise and bias (plant_sim.yaml sensor.*), in batches: one TelemetryBatch and one writer per group of
 //         telemetry.group_size vehicles, see telemetry_; written by a publisher
 //         thread of the node, in parallel with the simulation of the next instant: see
 //         publisher_),
@@ -14,7 +15,9 @@
 //         with the reason for every refused command (unknown vehicle, torque beyond the
 //         limit, NaN, overlapping or non-increasing segments, start already past, ...),
 //         EXECUTING for every accepted command or hold, ABORTED when a vehicle's
-//         integration fails (that vehicle then stops).
+//         integration fails (that vehicle then stops). A status's pointing_error_rad is
+//         of the true (simulated) state, without sensor noise: no noise is drawn for it,
+//         so the telemetry's noise stream does not depend on when commands arrive.
 //
 // Time: simulation time 0 is the start of Run(); it then advances at real_time_factor x wall
 // time (or as fast as possible). A command is applied at the simulation time it is taken
