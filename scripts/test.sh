@@ -25,8 +25,11 @@ ctest --test-dir "$here/build" --output-on-failure -j"$jobs" --timeout 600
 
 if [ "${SKIP_SANITIZERS:-0}" != 1 ]; then
   echo "== unit tests under AddressSanitizer + UndefinedBehaviorSanitizer =="
+  # -O1 -g1: line tables are all a sanitizer report needs, and at -O2 -g GCC's variable
+  # tracking under ASan compiles the planner's largest file in 129 s instead of 38 s.
   BUILD_DIR="$here/build-asan" bash "$here/scripts/build.sh" \
-    -DRETARGET_SANITIZE=ON -DRETARGET_UNIT_ONLY=ON -DRETARGET_BENCHMARKS=OFF
+    -DRETARGET_SANITIZE=ON -DRETARGET_UNIT_ONLY=ON -DRETARGET_BENCHMARKS=OFF \
+    "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir "$here/build-asan" --output-on-failure -j"$jobs" -L unit --timeout 900
 fi
