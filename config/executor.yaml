@@ -26,6 +26,11 @@ completion:
   pointing_tolerance_rad: 1.0e-4
   rate_tolerance: 1.0e-4
   settle_time: 0.05
+# The telemetry noise the executor assumes (standard deviations; 0 = none): drift and
+# completion tolerances are raised to what it allows, so noise alone does not re-plan.
+telemetry_noise:
+  angle_std_rad: 0
+  rate_std: 0
 # Identify the vehicle in flight (inertias and torque limits, from telemetry and the torques
 # applied) and re-plan once for it when a confident estimate differs from the plan's vehicle.
 identification:

@@ -112,6 +112,13 @@ const SettingsScheme& ExecutorScheme() {
           .Number("completion.settle_time", 0.05, AtLeast(0), AtMost(1e3), "time unit",
                   "Time allowed after the last torque to meet the completion tolerances before re-planning "
                   "(or aborting).")
+          .Number("telemetry_noise.angle_std_rad", 0.0, AtLeast(0), AtMost(1), "rad",
+                  "Standard deviation of the noise on each measured joint angle the executor assumes (the "
+                  "plant's sensor.angle_noise_std_rad): the drift tolerances are raised to 5 sqrt(2) sigma and "
+                  "the completion tolerance to 3 sqrt(2) sigma. 0 = noise-free telemetry.")
+          .Number("telemetry_noise.rate_std", 0.0, AtLeast(0), AtMost(1e3), "rad/time unit",
+                  "Standard deviation of the noise on each measured joint rate the executor assumes: the drift "
+                  "rate tolerance is raised to 5 sqrt(2) sigma, the completion rate tolerance to 3 sigma.")
           .Bool("identification.enabled", true,
                 "Identify the vehicle's inertias and torque limits in flight from telemetry and the torques "
                 "applied (core/identification.hpp), and re-plan once for the identified vehicle when it is "

@@ -10,7 +10,8 @@
 
 namespace retarget::core {
 
-InertiaIdentifier::InertiaIdentifier(const Vehicle& model) : model_(model), flown_(model) {}
+InertiaIdentifier::InertiaIdentifier(const Vehicle& model, double window_span)
+    : model_(model), flown_(model), window_span_(window_span) {}
 
 int InertiaIdentifier::Parameters() const {
   return model_.model == Model::A || model_.model == Model::B ? 1 : 4;
@@ -26,11 +27,40 @@ Control InertiaIdentifier::IntegratedControl(const std::vector<TorqueSegment>& s
   return total;
 }
 
-void InertiaIdentifier::AddRow(Window& w, const Eigen::Vector4d& a, double b) {
-  normal_ += a * a.transpose();
-  rhs_ += a * b;
-  rows_ += 1;
-  w.rows[w.row_count++] = Row{a, b};
+void InertiaIdentifier::AddRow(Window& w, const Eigen::Vector4d& a, double b) { w.rows[w.row_count++] = Row{a, b}; }
+
+void InertiaIdentifier::Fit(std::size_t i) {
+  Window& w = stored_[i];
+  w.fitted = w.rows;
+  w.fitted_count = w.row_count;
+  if (window_span_ > 0.0) {
+    // The equations of consecutive windows add up to those of the window they span (the
+    // momentum differences telescope, the integrals add): the sum over window_span_ has the
+    // noise of one difference and the signal of all.
+    double span = w.tb - w.ta;
+    for (std::size_t j = i; span < window_span_ && j > 0 && stored_[j - 1].tb == stored_[j].ta; --j) {
+      const Window& before = stored_[j - 1];
+      for (int k = 0; k < w.fitted_count; ++k) {
+        w.fitted[k].a += before.rows[k].a;
+        w.fitted[k].b += before.rows[k].b;
+      }
+      span += before.tb - before.ta;
+    }
+    if (span < window_span_) w.fitted_count = 0;  // not yet that much known torque
+  }
+  const int p = Parameters();
+  const double scale = model_.model == Model::B ? model_.torque_limit_2 : model_.torque_limit_1;
+  for (int k = 0; k < w.fitted_count; ++k) {
+    const Row& row = w.fitted[k];
+    normal_ += row.a * row.a.transpose();
+    rhs_ += row.a * row.b;
+    // The same equation homogeneous in (parameters, scale torque): a . theta - (b / T) T = 0.
+    Eigen::Matrix<double, 5, 1> r = Eigen::Matrix<double, 5, 1>::Zero();
+    r.head(p) = row.a.head(p);
+    r(p) = -row.b / scale;
+    homogeneous_ += r * r.transpose();
+    rows_ += 1;
+  }
 }
 
 void InertiaIdentifier::Add(double t, const State& x, const std::vector<TorqueSegment>& applied) {
@@ -49,10 +79,12 @@ void InertiaIdentifier::Add(double t, const State& x, const std::vector<TorqueSe
     }
   }
   AddRows(w);
+  NoteImpulse(w);
   windows_ += 1;
   previous_ = Sample{t, x};
   stored_.push_back(std::move(w));
   if (stored_.size() > kMaxStoredWindows) stored_.pop_front();
+  Fit(stored_.size() - 1);
   // The quadrature correction flies the best vehicle known: when the estimate has moved away
   // from the one the rows were made with, make them again with it (a model 10 % wrong leaves
   // a bias of ~1e-2 of the rule's error; an estimate within 1e-3, ~1e-5 of it).
@@ -60,8 +92,10 @@ void InertiaIdentifier::Add(double t, const State& x, const std::vector<TorqueSe
     flown_ = est->vehicle;
     normal_.setZero();
     rhs_.setZero();
+    homogeneous_.setZero();
     rows_ = 0;
     for (Window& old : stored_) AddRows(old);
+    for (std::size_t i = 0; i < stored_.size(); ++i) Fit(i);
   }
 }
 
@@ -127,6 +161,50 @@ void InertiaIdentifier::AddRows(Window& w) {
   }
 }
 
+void InertiaIdentifier::NoteImpulse(const Window& w) {
+  const Control U = IntegratedControl(w.applied, w.ta, w.tb);
+  if (model_.model != Model::B) impulse_(0) += std::abs(U(0));
+  if (model_.model != Model::A) impulse_(1) += std::abs(U(1));
+}
+
+std::optional<double> InertiaIdentifier::JointResponse(int joint) const {
+  if (joint != 1 && joint != 2) return std::nullopt;
+  if ((model_.model == Model::A && joint == 2) || (model_.model == Model::B && joint == 1)) return std::nullopt;
+  if (impulse_(joint - 1) < kMinTestImpulse) return std::nullopt;
+  const int n = Parameters() + 1;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(homogeneous_.topLeftCorner(n, n));
+  const Eigen::VectorXd lambda = eig.eigenvalues();  // ascending
+  // One clear null direction: the motion has fixed every ratio (else the smallest eigenvector
+  // is any mix of several and says nothing).
+  // (On the first arc of a manoeuvre from rest, several directions are nearly null: the
+  // second-smallest eigenvalue is then under 1e-6 of the largest.)
+  if (!(lambda(1) > 1e-6 * lambda(n - 1)) || lambda(0) > 1e-3 * lambda(1)) return std::nullopt;
+  const Eigen::VectorXd v = eig.eigenvectors().col(0);
+  const MassProperties& m = model_.mass;
+  double inertia = 0.0, model_inertia = 0.0, torque = 0.0, model_torque = 0.0;
+  if (n == 2) {  // (J or I2, its joint's torque limit)
+    inertia = v(0);
+    torque = v(1);
+    model_inertia = model_.model == Model::A ? m.I3 + m.I2 + 2 * m.I4 * std::cos(previous_ ? previous_->x(2) : 0.0) : m.I2;
+    model_torque = model_.model == Model::A ? model_.torque_limit_1 : model_.torque_limit_2;
+  } else {  // (I2, I3, I4, T2, T1): each torque against I3
+    inertia = v(1);
+    model_inertia = m.I3;
+    torque = joint == 1 ? v(4) : v(3);
+    model_torque = joint == 1 ? model_.torque_limit_1 : model_.torque_limit_2;
+  }
+  if (!(std::abs(inertia) > 0.0)) return std::nullopt;
+  return (torque / inertia) / (model_torque / model_inertia);
+}
+
+std::optional<int> InertiaIdentifier::UnresponsiveJoint() const {
+  for (int joint : {1, 2}) {
+    const std::optional<double> g = JointResponse(joint);
+    if (g && *g < kMinResponse) return joint;
+  }
+  return std::nullopt;
+}
+
 std::optional<VehicleEstimate> InertiaIdentifier::Estimate() const {
   const int p = Parameters();
   // Five equations per unknown at least, so the residual says something about the error.
@@ -146,8 +224,8 @@ std::optional<VehicleEstimate> InertiaIdentifier::Estimate() const {
   double rss = 0.0;
   int counted = 0;
   for (const Window& w : stored_) {
-    for (int k = 0; k < w.row_count; ++k) {
-      const double e = w.rows[k].a.head(p).dot(theta) - w.rows[k].b;
+    for (int k = 0; k < w.fitted_count; ++k) {
+      const double e = w.fitted[k].a.head(p).dot(theta) - w.fitted[k].b;
       rss += e * e;
       ++counted;
     }

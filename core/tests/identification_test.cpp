@@ -55,8 +55,8 @@ Vehicle Truth(Model model) {
 }
 
 std::optional<VehicleEstimate> Identify(const Vehicle& model, const Flight& f, double angle_noise = 0,
-                                        double rate_noise = 0, unsigned seed = 1) {
-  InertiaIdentifier id(model);
+                                        double rate_noise = 0, unsigned seed = 1, double span = 0.0) {
+  InertiaIdentifier id(model, span);
   std::mt19937 rng(seed);
   std::normal_distribution<double> n(0.0, 1.0);
   for (std::size_t k = 0; k < f.t.size(); ++k) {
@@ -139,6 +139,57 @@ TEST(InertiaIdentifier, NoisyTelemetryGivesAnUnbiasedEstimateWithAnHonestSpread)
     EXPECT_LT(std::abs(i3 - truth_i3) / truth_i3, 2e-3) << est->Describe();
   }
   EXPECT_GE(within, runs - 3);
+}
+
+// A joint whose actuator does not act: the vehicle flown with that joint's torque limit near
+// zero (the plant's stuck joint delivers none), identified from the healthy model.
+TEST(InertiaIdentifier, AJointThatDoesNotRespondIsNamedAndAHealthyOneIsNot) {
+  for (Model model : {Model::A, Model::B, Model::C, Model::D}) {
+    for (int stuck : {0, 1, 2}) {
+      if ((model == Model::A && stuck == 2) || (model == Model::B && stuck == 1)) continue;  // locked
+      Vehicle truth = Truth(model);  // inertias 10 % off, the shoulder 10 % weak: still healthy
+      if (stuck == 1) truth.torque_limit_1 = 1e-9;
+      if (stuck == 2) truth.torque_limit_2 = 1e-9;
+      InertiaIdentifier id(Wrong(model));
+      const Flight f = Fly(truth, 0.05, 1.3);
+      std::optional<int> found;
+      for (std::size_t k = 0; k < f.t.size() && !found; ++k) {
+        id.Add(f.t[k], f.x[k], Torques());
+        found = id.UnresponsiveJoint();
+      }
+      if (stuck == 0) {
+        EXPECT_FALSE(found) << ModelName(model);
+        for (int joint : {1, 2}) {
+          if ((model == Model::A && joint == 2) || (model == Model::B && joint == 1)) continue;
+          // Each driven joint's torque per inertia against the model's: 0.9 / 1.1 and
+          // 1 / 1.1 for the shoulder and the elbow of C and D, 0.9 / 1.1 for A, 1 / 0.9 for B.
+          const auto g = id.JointResponse(joint);
+          ASSERT_TRUE(g) << ModelName(model) << " joint " << joint;
+          EXPECT_GT(*g, 0.7) << ModelName(model) << " joint " << joint;
+          EXPECT_LT(*g, 1.2) << ModelName(model) << " joint " << joint;
+        }
+      } else {
+        ASSERT_TRUE(found) << ModelName(model) << " joint " << stuck;
+        EXPECT_EQ(*found, stuck) << ModelName(model);
+      }
+    }
+  }
+}
+
+TEST(InertiaIdentifier, ALongerWindowCutsTheNoiseOfTheEstimate) {
+  const Vehicle truth = Truth(Model::C);
+  const Flight f = Fly(truth, 0.01, 1.3);
+  const double truth_i3 = PerT1(truth.mass.I3, truth);
+  double short_error = 0.0, long_error = 0.0;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    const auto a = Identify(Wrong(Model::C), f, 1e-5, 1e-4, seed, 0.0);
+    const auto b = Identify(Wrong(Model::C), f, 1e-5, 1e-4, seed, 0.1);
+    ASSERT_TRUE(a && b);
+    short_error += std::abs(PerT1(a->vehicle.mass.I3, a->vehicle) - truth_i3);
+    long_error += std::abs(PerT1(b->vehicle.mass.I3, b->vehicle) - truth_i3);
+  }
+  EXPECT_LT(long_error, 0.5 * short_error) << "sample windows " << short_error / 20 << ", 0.1 windows "
+                                            << long_error / 20;
 }
 
 TEST(InertiaIdentifier, IntegratedControlIsExactOverSegmentBoundaries) {

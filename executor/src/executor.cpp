@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <limits>
 #include <cmath>
+#include <utility>
 #include <sstream>
 #include <stdexcept>
 
@@ -19,6 +20,14 @@ std::string Fmt(double value, int precision = 6) {
 bool Positive(double v) { return std::isfinite(v) && v > 0.0; }
 
 std::string Id(std::uint64_t id) { return std::to_string(id); }
+
+constexpr double kSqrt2 = 1.4142135623730951;
+// Sigmas of telemetry noise a drift must exceed (per sample and component: a false re-plan
+// about once in 10^6 samples) and that the completion test allows (about 3 in 10^3 at rest).
+constexpr double kDriftSigmas = 5.0;
+constexpr double kCompletionSigmas = 3.0;
+// Span of the identifier's equations when the telemetry is noisy, time unit.
+constexpr double kNoisyWindowSpan = 0.1;
 
 // Finals re-published per vehicle after a restart (refills the status writer's durable
 // history, config/dds_profiles.xml, for clients that wait on a request).
@@ -82,6 +91,10 @@ bool ExecutorOptions::IsValid(std::string* error) const {
     return fail("identification.max_relative_std must be in (0, 1]");
   }
   if (!Positive(identification_min_relative_change)) return fail("identification.min_relative_change must be > 0");
+  if (!(std::isfinite(telemetry_angle_noise_std_rad) && telemetry_angle_noise_std_rad >= 0) ||
+      !(std::isfinite(telemetry_rate_noise_std) && telemetry_rate_noise_std >= 0)) {
+    return fail("telemetry_noise: a standard deviation must be finite and >= 0");
+  }
   if (!(std::isfinite(identification_drift_allowance) && identification_drift_allowance >= 1)) {
     return fail("identification.drift_allowance must be >= 1");
   }
@@ -386,6 +399,7 @@ Command Executor::MakeCommand(const std::string& vehicle_id, VehicleTrack& track
   e.predicted_time = start_sim_time;
   e.anchored = false;
   e.confirmed = false;
+  e.refinement_refused = false;
   return c;
 }
 
@@ -527,8 +541,8 @@ Outputs Executor::Start(VehicleTrack& track, const Schedule& schedule, double wa
   if (t0 < 0) {
     // From rest: any start time will do once the vehicle is where the plan begins.
     const core::State diff = now.state - schedule.initial_state;
-    if (std::max(std::abs(diff(0)), std::abs(diff(2))) > options_.drift_angle_tolerance_rad ||
-        std::max(std::abs(diff(1)), std::abs(diff(3))) > options_.drift_rate_tolerance) {
+    if (std::max(std::abs(diff(0)), std::abs(diff(2))) > DriftAngleTolerance(0.0) ||
+        std::max(std::abs(diff(1)), std::abs(diff(3))) > DriftRateTolerance()) {
       return RequestReplan(id, track, "vehicle is not at the plan's initial state", wall_time);
     }
     t0 = now.sim_time + start_lead_.Lead();
@@ -572,10 +586,26 @@ Outputs Executor::Continue(VehicleTrack& track, const Schedule& schedule, double
                              Fmt(now),
                          wall_time);
   }
+  if (std::exchange(e.pending_is_refinement, false)) {
+    // A refinement of a plan that nearly hits the target should end when it does. One that
+    // ends much later is a slower extremal the solver settled on (seen from moving states):
+    // keep the plan in flight, whose miss is small, and ask no more refinements of it.
+    const double slack = std::max(0.05, 0.1 * (e.command_end_time - now));
+    if (t0 + schedule.final_time > e.command_end_time + slack) {
+      e.refinement_refused = true;
+      Outputs kept;
+      kept.statuses.push_back(MakeStatus(
+          id, e, RequestState::kExecuting,
+          "kept the plan in flight: re-plan " + std::to_string(e.replans) + " would end at sim time " +
+              Fmt(t0 + schedule.final_time) + ", later than the plan in flight (" + Fmt(e.command_end_time) + ")"));
+      return kept;
+    }
+  }
   Outputs out;
   if (e.first_torque_time < 0) e.first_torque_time = t0;
   if (e.command_id != 0) {
-    e.replaced = Execution::Flown{e.segments, e.command_end_time, e.predicted_state, e.predicted_time, e.anchored};
+    e.replaced =
+        Execution::Flown{e.segments, e.command_end_time, e.predicted_state, e.predicted_time, e.anchored, e.anchored_at};
   }
   e.restoring = false;
   Command command = MakeCommand(id, track, schedule, t0);
@@ -627,6 +657,7 @@ Outputs Executor::RequestReplan(const std::string& vehicle_id, VehicleTrack& tra
   }
   Outputs out;
   e.replans += 1;
+  e.pending_is_refinement = false;
   const std::uint64_t replan_id = NextReplanId();
   e.pending_replan = replan_id;
   e.pending_since_wall = wall_time;
@@ -673,6 +704,27 @@ void Executor::OnPlantAcceptance(const std::string& vehicle_id, std::uint64_t co
   e.applied_command = command_id;
 }
 
+// Noise-aware tolerances: never tighter than the telemetry noise allows (a measured state
+// differs from a noise-free one by up to a few sigma per sample; a pointing error and a
+// difference of two samples combine two noisy numbers, hence sqrt 2).
+double Executor::DriftAngleTolerance(double since_anchor) const {
+  // The prediction is anchored on one measured sample: its rate noise moves the predicted
+  // angles by sigma_rate per time unit since.
+  return std::max(options_.drift_angle_tolerance_rad,
+                  kDriftSigmas * kSqrt2 *
+                      (options_.telemetry_angle_noise_std_rad + options_.telemetry_rate_noise_std * since_anchor));
+}
+double Executor::DriftRateTolerance() const {
+  return std::max(options_.drift_rate_tolerance, kDriftSigmas * kSqrt2 * options_.telemetry_rate_noise_std);
+}
+double Executor::CompletionPointingTolerance() const {
+  return std::max(options_.completion_pointing_tolerance_rad,
+                  kCompletionSigmas * kSqrt2 * options_.telemetry_angle_noise_std_rad);
+}
+double Executor::CompletionRateTolerance() const {
+  return std::max(options_.completion_rate_tolerance, kCompletionSigmas * options_.telemetry_rate_noise_std);
+}
+
 std::optional<core::Vehicle> Executor::Identified(const VehicleTrack& track, const Execution& e) const {
   if (!options_.identification || !e.estimate) return std::nullopt;
   // Within its own spread of the fleet file's vehicle, the estimate says nothing the fleet file
@@ -686,7 +738,7 @@ std::optional<core::Vehicle> Executor::Identified(const VehicleTrack& track, con
 std::optional<std::string> Executor::PredictedMiss(const VehicleTrack& track, Execution& e,
                                                    const TelemetrySample& sample) {
   const std::optional<core::Vehicle> identified = Identified(track, e);
-  if (!identified) return std::nullopt;
+  if (!identified || e.refinement_refused) return std::nullopt;
   // A few times per time unit, and only while a re-plan can still take over before the end.
   constexpr double kCheckPeriod = 0.05;
   if (sample.sim_time - e.miss_checked_at < kCheckPeriod) return std::nullopt;
@@ -698,7 +750,13 @@ std::optional<std::string> Executor::PredictedMiss(const VehicleTrack& track, Ex
                                           e.segments, 1e-2);
   const double error = std::abs(core::PointingError(e.target, end));
   const double rate = std::max(std::abs(end(1)), std::abs(end(3)));
-  if (error <= 0.5 * options_.completion_pointing_tolerance_rad && rate <= 0.5 * options_.completion_rate_tolerance) {
+  // The prediction starts from a measured state: its noise moves the end by about the angle
+  // noise plus the rate noise times the time left. Five of those are not a miss.
+  const double left = e.command_end_time - sample.sim_time;
+  const double noise_angle = kSqrt2 * (options_.telemetry_angle_noise_std_rad + options_.telemetry_rate_noise_std * left);
+  const double noise_rate = kSqrt2 * options_.telemetry_rate_noise_std;
+  if (error <= std::max(0.5 * CompletionPointingTolerance(), 5.0 * noise_angle) &&
+      rate <= std::max(0.5 * CompletionRateTolerance(), 5.0 * noise_rate)) {
     return std::nullopt;
   }
   return "predicted to end " + Fmt(error, 3) + " rad off the target at rate " + Fmt(rate, 3) +
@@ -707,7 +765,11 @@ std::optional<std::string> Executor::PredictedMiss(const VehicleTrack& track, Ex
 
 bool Executor::Identify(const VehicleTrack& track, Execution& e, const TelemetrySample& sample) {
   if (!options_.identification) return false;
-  if (!e.identifier) e.identifier.emplace(track.vehicle);
+  if (!e.identifier) {
+    // Against noisy rates, equations over 0.1 time units (core::InertiaIdentifier).
+    const bool noisy = options_.telemetry_angle_noise_std_rad > 0 || options_.telemetry_rate_noise_std > 0;
+    e.identifier.emplace(track.vehicle, noisy ? kNoisyWindowSpan : 0.0);
+  }
   if (e.applied_command == 0 || e.applied_command != e.command_id) {
     e.identifier->Restart();  // a command on its way: the torques from here on are not known
     return false;
@@ -787,6 +849,7 @@ Outputs Executor::OnPlantRefusal(const std::string& vehicle_id, std::uint64_t co
     e.predicted_state = flown.predicted_state;
     e.predicted_time = flown.predicted_time;
     e.anchored = flown.anchored;
+    e.anchored_at = flown.anchored_at;
     e.restoring = true;
     e.confirmed = true;  // the torques the plant flies (accepted before)
     e.command_is_replan = false;
@@ -860,6 +923,15 @@ Outputs Executor::FollowTelemetry(const TelemetrySample& sample, double wall_tim
   e.heard = true;
   e.last_pointing_error = core::PointingError(e.target, sample.state);
   const bool identified_differs = Identify(track, e, sample);
+  if (options_.identification && e.identifier) {
+    if (const std::optional<int> joint = e.identifier->UnresponsiveJoint()) {
+      const double response = e.identifier->JointResponse(*joint).value_or(0.0);
+      return Abort(sample.vehicle_id, track,
+                   "joint " + std::to_string(*joint) + " does not respond: its motion shows " + Fmt(response, 3) +
+                       " of the torque commanded (stuck or failed actuator; under " +
+                       Fmt(core::InertiaIdentifier::kMinResponse, 2) + " is a failure)");
+    }
+  }
   if (e.pending_replan || sample.sim_time < e.predicted_time) return {};
 
   if (!e.anchored) {
@@ -868,6 +940,7 @@ Outputs Executor::FollowTelemetry(const TelemetrySample& sample, double wall_tim
     // that prediction (model error over the lead) is not a reason to re-plan at once. The
     // plan's own drift from here on is.
     e.anchored = true;
+    e.anchored_at = sample.sim_time;
     e.predicted_state = sample.state;
     e.predicted_time = sample.sim_time;
     return {};
@@ -894,19 +967,23 @@ Outputs Executor::FollowTelemetry(const TelemetrySample& sample, double wall_tim
     // drift and its cause together, where a re-plan for the model would drift again.
     const double allowance =
         options_.identification && !e.estimate ? options_.identification_drift_allowance : 1.0;
-    if (angle_drift > allowance * options_.drift_angle_tolerance_rad ||
-        rate_drift > allowance * options_.drift_rate_tolerance) {
+    if (angle_drift > allowance * DriftAngleTolerance(sample.sim_time - e.anchored_at) ||
+        rate_drift > allowance * DriftRateTolerance()) {
       return RequestReplan(sample.vehicle_id, track,
                            "drift from prediction at sim time " + Fmt(sample.sim_time) + ": angle " +
                                Fmt(angle_drift, 3) + " rad, rate " + Fmt(rate_drift, 3),
                            wall_time);
     }
-    if (auto miss = PredictedMiss(track, e, sample)) return RequestReplan(sample.vehicle_id, track, *miss, wall_time);
+    if (auto miss = PredictedMiss(track, e, sample)) {
+      Outputs out = RequestReplan(sample.vehicle_id, track, *miss, wall_time);
+      if (track.execution && track.execution->pending_replan) track.execution->pending_is_refinement = true;
+      return out;
+    }
     return {};
   }
   const double rate = std::max(std::abs(sample.state(1)), std::abs(sample.state(3)));
-  if (std::abs(e.last_pointing_error) <= options_.completion_pointing_tolerance_rad &&
-      rate <= options_.completion_rate_tolerance && core::PointsAtTarget(e.target, sample.state)) {
+  if (std::abs(e.last_pointing_error) <= CompletionPointingTolerance() && rate <= CompletionRateTolerance() &&
+      core::PointsAtTarget(e.target, sample.state)) {
     Outputs out;
     StatusUpdate done = MakeStatus(sample.vehicle_id, e, RequestState::kCompleted,
                                    "at rest and aligned: pointing error " + Fmt(e.last_pointing_error, 3) +

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 namespace retarget::executor {
 namespace {
@@ -176,6 +177,53 @@ TEST(Executor, IdentificationReplansForTheVehicleAsItIsBeforeDriftWould) {
   const auto [drifted, drift_at] = FirstReplanOnAHeavierPlant(o);
   EXPECT_FALSE(drifted.vehicle);
   EXPECT_LT(at, drift_at);
+}
+
+// The exact model flown, telemetry with noise of 1e-4 rad on each angle and 1e-3 rad/time on
+// each rate. Returns the final status (nullopt if none within 10 time units).
+std::optional<StatusUpdate> FlyNoisy(const ExecutorOptions& o, unsigned seed) {
+  Executor ex({{"sc-a", ModelA()}}, o);
+  FakePlant plant;
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  auto noisy = [&](TelemetrySample t) {
+    t.state(0) += 1e-4 * n(rng);
+    t.state(1) += 1e-3 * n(rng);
+    return t;  // model A: the elbow is locked, published as simulated
+  };
+  double wall = 0.0;
+  ex.OnTelemetry(noisy(plant.Step(0.01)), wall);
+  Fly(ex, plant, ex.OnSchedule(BangBangA(7, kPi / 2), wall).commands.at(0));
+  for (int i = 0; i < 1000; ++i) {
+    const Outputs out = ex.OnTelemetry(noisy(plant.Step(0.01)), wall += 0.01);
+    if (!out.replans.empty()) return out.statuses.at(0);  // a re-plan on noise alone
+    for (const auto& st : out.statuses) {
+      if (st.state != RequestState::kExecuting) return st;
+    }
+  }
+  return std::nullopt;
+}
+
+TEST(Executor, NoisyTelemetryCompletesWithoutAReplanWhenTheNoiseIsKnown) {
+  ExecutorOptions o = Options();
+  o.telemetry_angle_noise_std_rad = 1e-4;
+  o.telemetry_rate_noise_std = 1e-3;
+  for (unsigned seed = 1; seed <= 10; ++seed) {
+    const auto final_status = FlyNoisy(o, seed);
+    ASSERT_TRUE(final_status) << seed;
+    EXPECT_EQ(final_status->state, RequestState::kCompleted) << seed << ": " << final_status->reason;
+    EXPECT_EQ(final_status->replan_count, 0u) << seed << ": " << final_status->reason;
+    // Within the raised tolerance, 3 sqrt(2) sigma of the angle noise.
+    EXPECT_LE(std::abs(final_status->pointing_error_rad), 3 * std::sqrt(2.0) * 1e-4) << seed;
+  }
+  // Told nothing of the noise, the executor takes it for misses: 7 of these 10 runs re-plan
+  // or do not complete.
+  int replanned = 0;
+  for (unsigned seed = 1; seed <= 10; ++seed) {
+    const auto final_status = FlyNoisy(Options(), seed);
+    if (!final_status || final_status->state != RequestState::kCompleted) ++replanned;
+  }
+  EXPECT_GE(replanned, 5) << replanned;
 }
 
 TEST(Executor, ReplanFromMeasuredStateIsExecutedAtItsStartTime) {

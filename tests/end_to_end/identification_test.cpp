@@ -113,6 +113,21 @@ TEST_P(Identification, ReachesNearlyTheTrueVehiclesMinimumTime) {
   }
 }
 
+// A stuck elbow (the plant's actuators.stuck_joint: 2): the executor sees joint 2 not respond
+// and aborts with that reason, instead of re-planning until its limit.
+TEST(IdentificationOfFaults, AStuckJointAbortsTheRequestNamingTheJoint) {
+  System system(RETARGET_TEST_NAME, [&](const std::string& dir) {
+    EditConfig(dir, "plant_sim.yaml", "stuck_joint: none", "stuck_joint: 2");
+  });
+  const std::uint64_t id = system.Send("sc-c", 90.0);
+  const auto final_status = system.WaitFinal("sc-c", id, std::chrono::seconds(60));
+  ASSERT_TRUE(final_status) << system.Describe();
+  EXPECT_EQ(final_status->state(), msg::RetargetState::ABORTED) << Show(final_status);
+  EXPECT_NE(final_status->reason().to_string().find("joint 2 does not respond"), std::string::npos)
+      << Show(final_status);
+  std::printf("stuck elbow: %s\n", Show(final_status).c_str());
+}
+
 INSTANTIATE_TEST_SUITE_P(EveryModel, Identification,
                          ::testing::Values(Case{"sc-c", core::Model::C, 90.0}, Case{"sc-d", core::Model::D, 120.0},
                                            Case{"sc-a", core::Model::A, 60.0}, Case{"sc-b", core::Model::B, 45.0}),

@@ -19,6 +19,8 @@ NodeOptions NodeOptionsFrom(const config::SettingValues& v) {
   e.completion_pointing_tolerance_rad = v.Number("completion.pointing_tolerance_rad");
   e.completion_rate_tolerance = v.Number("completion.rate_tolerance");
   e.settle_time = v.Number("completion.settle_time");
+  e.telemetry_angle_noise_std_rad = v.Number("telemetry_noise.angle_std_rad");
+  e.telemetry_rate_noise_std = v.Number("telemetry_noise.rate_std");
   e.identification = v.Bool("identification.enabled");
   e.identification_max_relative_std = v.Number("identification.max_relative_std");
   e.identification_min_relative_change = v.Number("identification.min_relative_change");

@@ -63,7 +63,11 @@ double RelativeDifference(const Vehicle& a, const Vehicle& b);
 class InertiaIdentifier {
  public:
   /// `model`: the vehicle the plan was made for (its model, T1 and the starting guess).
-  explicit InertiaIdentifier(const Vehicle& model);
+  /// `window_span`: 0 fits each sample-to-sample window; > 0 fits, at each sample, the window
+  /// back to the sample that makes it at least this long (time unit) instead: against noisy
+  /// rates a longer window has the same noise and more signal (at 1e-4 rad/time of rate noise
+  /// and 100 samples per time unit, 0.1 makes each equation 10x cleaner).
+  explicit InertiaIdentifier(const Vehicle& model, double window_span = 0.0);
 
   /// A telemetry sample at time t (same clock as the segments). The window from the previous
   /// sample to this one is used; `applied` must hold the torques the vehicle actually had over
@@ -77,6 +81,18 @@ class InertiaIdentifier {
   /// The estimate, once the parameters are determined (enough windows, a well-conditioned
   /// system and a valid vehicle); nullopt before.
   std::optional<VehicleEstimate> Estimate() const;
+
+  /// A driven joint whose torque does not act (stuck, or far weaker than its limit): 1 or 2,
+  /// once that joint has been commanded at least kMinTestImpulse time units of full torque and
+  /// the motion shows under kMinResponse of the torque per inertia the model expects (the
+  /// null vector of the equations homogeneous in every inertia and both torque limits; a weak
+  /// actuator or inertias 10 % off read 0.8-1.2). nullopt while every driven joint responds,
+  /// or before the motion has fixed every ratio.
+  std::optional<int> UnresponsiveJoint() const;
+  /// The response (gain) of joint 1 or 2 so far, nullopt before enough torque on it.
+  std::optional<double> JointResponse(int joint) const;
+  static constexpr double kMinTestImpulse = 0.05;
+  static constexpr double kMinResponse = 0.25;
 
   const Vehicle& model() const { return model_; }
   int windows() const { return windows_; }
@@ -100,6 +116,8 @@ class InertiaIdentifier {
     std::vector<TorqueSegment> applied;  // clipped to [ta, tb]
     std::array<Row, 2> rows{};
     int row_count = 0;
+    std::array<Row, 2> fitted{};  // the equations fitted for this window (summed over the span)
+    int fitted_count = 0;
   };
   // Windows kept to make the rows again with a better vehicle (older ones stay in the normal
   // equations until the next remake, then drop out): 512 covers 5 time units at 100 samples
@@ -110,15 +128,25 @@ class InertiaIdentifier {
   int Parameters() const;
   void AddRow(Window& w, const Eigen::Vector4d& a, double b);
   void AddRows(Window& w);
+  // Fits stored_[i]: its equations, or their sum over window_span_ back.
+  void Fit(std::size_t i);
+  void NoteImpulse(const Window& w);
 
   Vehicle model_;
   Vehicle flown_;  // the vehicle whose trajectory corrects the quadrature: the latest estimate
+  double window_span_ = 0.0;
   std::optional<Sample> previous_;
   std::deque<Window> stored_;
   Eigen::Matrix4d normal_ = Eigen::Matrix4d::Zero();  // A^T A (top-left Parameters() block used)
   Eigen::Vector4d rhs_ = Eigen::Vector4d::Zero();     // A^T b
   int rows_ = 0;
   int windows_ = 0;
+  // The equations homogeneous in (parameters, scale torque), sum of r r^T: their null
+  // vector gives every torque limit relative to the inertias without holding one fixed, so a
+  // joint that delivers nothing reads as a torque limit near zero. And the impulse commanded
+  // on each joint so far (time units of full torque).
+  Eigen::Matrix<double, 5, 5> homogeneous_ = Eigen::Matrix<double, 5, 5>::Zero();
+  Eigen::Vector2d impulse_ = Eigen::Vector2d::Zero();
 };
 
 }  // namespace retarget::core

@@ -168,6 +168,13 @@ struct ExecutorOptions {
   /// sends a hold: the torque stops at once and the vehicle coasts at the rates it has.
   enum class AbortAction { kFinishSegments, kZeroTorque };
   AbortAction abort_action = AbortAction::kFinishSegments;
+  /// What the executor assumes of the telemetry's noise: the standard deviation of each
+  /// measured joint angle (rad) and rate (rad/time). The drift tolerances are raised to at
+  /// least 5 sqrt(2) sigma (no re-plan storm on noise alone), the completion tolerances to
+  /// 3 sqrt(2) sigma (pointing) and 3 sigma (rates), and a predicted miss must exceed the
+  /// noise of its prediction 5 times. 0: noise-free telemetry.
+  double telemetry_angle_noise_std_rad = 0.0;
+  double telemetry_rate_noise_std = 0.0;
   /// Completed when |pointing error| and both joint rates are below these after the last torque.
   double completion_pointing_tolerance_rad = 1e-4;
   double completion_rate_tolerance = 1e-4;
@@ -181,7 +188,9 @@ struct ExecutorOptions {
   /// re-plans also carry the latest confident estimate, and the prediction follows the
   /// vehicle the plan was made for. With an estimate, the executor also re-plans when the
   /// latest command, flown from the measured state by the identified vehicle, is predicted to
-  /// end outside half the completion tolerances (while a re-plan can still take over).
+  /// end outside half the completion tolerances (while a re-plan can still take over). A
+  /// driven joint whose motion shows under a quarter of the torque commanded
+  /// (core::InertiaIdentifier::UnresponsiveJoint) aborts the request with that reason.
   bool identification = true;
   double identification_max_relative_std = 2e-3;
   double identification_min_relative_change = 5e-3;
@@ -296,6 +305,7 @@ class Executor {
     core::State predicted_state = core::State::Zero();  // prediction at predicted_time
     double predicted_time = 0.0;
     bool anchored = false;               // prediction re-based on the first sample of this plan
+    double anchored_at = 0.0;            // sim time of that sample
     std::uint32_t replans = 0;
     std::optional<std::uint64_t> pending_replan;  // re-plan id awaited
     double pending_since_wall = 0.0;
@@ -321,6 +331,7 @@ class Executor {
       core::State predicted_state = core::State::Zero();
       double predicted_time = 0.0;
       bool anchored = false;
+      double anchored_at = 0.0;
     };
     std::optional<Flown> replaced;
     bool restoring = false;              // the latest command repeats the torques the plant flies
@@ -336,6 +347,8 @@ class Executor {
     std::optional<core::VehicleEstimate> estimate;  // latest confident estimate
     std::optional<core::Vehicle> planned_for;       // the current plan's vehicle, when not the fleet's
     double miss_checked_at = -1e300;                // sim time of the last predicted-miss check
+    bool pending_is_refinement = false;  // the pending re-plan was asked for a predicted miss
+    bool refinement_refused = false;     // a refinement of the latest command ended later: no more
   };
   // Recent commands' timing, for the lead they used whenever the plant reports on them (a
   // report may come after the next command was sent).
@@ -390,6 +403,11 @@ class Executor {
   // The identified vehicle, when a confident estimate differs from the fleet file's by more
   // than 3 of its standard deviations; nullopt otherwise (plan and predict with the model).
   std::optional<core::Vehicle> Identified(const VehicleTrack& track, const Execution& e) const;
+  // The configured tolerances, raised to what the telemetry noise allows.
+  double DriftAngleTolerance(double since_anchor) const;  // time since the prediction's anchor
+  double DriftRateTolerance() const;
+  double CompletionPointingTolerance() const;
+  double CompletionRateTolerance() const;
   StatusUpdate MakeStatus(const std::string& vehicle_id, const Execution& e, RequestState state,
                           std::string reason) const;
   // Builds the command that executes `schedule` from `start_sim_time` and makes it the
