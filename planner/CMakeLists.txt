@@ -7,6 +7,7 @@ add_library(retarget_planner
   src/shooting.cpp
   src/solver.cpp
   src/planner.cpp
+  src/stop.cpp
   src/switching_time_optimizer.cpp
 )
 target_include_directories(retarget_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -17,6 +18,7 @@ if(BUILD_TESTING)
     tests/extremal_test.cpp
     tests/planner_test.cpp
     tests/global_minimum_test.cpp
+    tests/stop_test.cpp
   )
   target_link_libraries(retarget_planner_test PRIVATE retarget_planner GTest::gtest_main)
   add_test(NAME planner.solver COMMAND retarget_planner_test)

@@ -58,6 +58,14 @@ std::string_view ModelName(Model model) {
   return "?";
 }
 
+std::string_view ManoeuvreName(Manoeuvre manoeuvre) {
+  switch (manoeuvre) {
+    case Manoeuvre::kPoint: return "point";
+    case Manoeuvre::kStop: return "stop";
+  }
+  return "unknown";
+}
+
 Model ParseModel(std::string_view text) {
   if (text.size() == 1) {
     switch (std::toupper(static_cast<unsigned char>(text[0]))) {

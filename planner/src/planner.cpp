@@ -3,6 +3,7 @@
 
 #include "retarget/planner/extremal.hpp"
 #include "solver.hpp"
+#include "stop.hpp"
 
 #include <algorithm>
 #include <cstdio>
@@ -178,10 +179,16 @@ bool PlanningProblem::IsValid(std::string* error) const {
                   Num(initial_state(i)));
     }
   }
-  try {
-    target.Validate();
-  } catch (const std::exception& e) {
-    return fail(std::string("target: ") + e.what());
+  if (manoeuvre != core::Manoeuvre::kPoint && manoeuvre != core::Manoeuvre::kStop) {
+    return fail("unknown manoeuvre (enum value " + std::to_string(static_cast<int>(manoeuvre)) +
+                "; expected point or stop)");
+  }
+  if (manoeuvre == core::Manoeuvre::kPoint) {
+    try {
+      target.Validate();
+    } catch (const std::exception& e) {
+      return fail(std::string("target: ") + e.what());
+    }
   }
   if (m == Model::A && initial_state(3) != 0.0) {
     return fail("model A locks the elbow: initial x4 (theta2 rate) must be 0, got " +
@@ -988,6 +995,7 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
   const Deadline deadline(options.max_solve_time_ms);
   PlanSummary summary;
   summary.model = problem.vehicle.model;
+  summary.manoeuvre = problem.manoeuvre;
   summary.target_angle_rad = std::isfinite(problem.target.angle_rad)
                                  ? core::WrapAngle(problem.target.angle_rad)
                                  : problem.target.angle_rad;
@@ -1009,6 +1017,7 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
     summary.message = "invalid problem: " + error;
     return finish();
   }
+  if (problem.manoeuvre == core::Manoeuvre::kStop) return detail::SolveStop(problem, options);
   const Frame frame = MakeFrame(problem);
   const ShootingProblem& P = frame.canonical;
   const SearchSettings settings = SettingsFrom(options);
@@ -1258,9 +1267,14 @@ PlanSummary Solve(const PlanningProblem& problem, const PlannerOptions& options)
 
 std::string PlanSummary::BriefReport() const {
   std::ostringstream out;
-  out << "model " << core::ModelName(model) << ", Psi " << std::setprecision(6)
-      << target_angle_rad * 180.0 / kPi << " deg, R " << target_distance << ": "
-      << PlanStatusName(status);
+  out << "model " << core::ModelName(model);
+  if (manoeuvre == core::Manoeuvre::kStop) {
+    out << ", stop (brake to rest, angles free): ";
+  } else {
+    out << ", Psi " << std::setprecision(6) << target_angle_rad * 180.0 / kPi << " deg, R " << target_distance
+        << ": ";
+  }
+  out << PlanStatusName(status);
   if (final_time > 0.0) {
     out << ", t_f " << std::setprecision(10) << final_time << ", switches u1 "
         << u1_switch_times.size() << " u2 " << u2_switch_times.size() << std::setprecision(2)

@@ -401,10 +401,11 @@ class StoEvaluator {
         options_(options),
         n1_(problem.structure.u1.switch_count),
         n2_(problem.structure.u2.switch_count),
-        rates_(RateIndices(problem.vehicle.model)) {}
+        rates_(RateIndices(problem.vehicle.model)),
+        points_(problem.manoeuvre == core::Manoeuvre::kPoint) {}
 
   int Dimension() const { return n1_ + n2_ + 1; }
-  int EqualityCount() const { return static_cast<int>(rates_.size()) + 1; }
+  int EqualityCount() const { return static_cast<int>(rates_.size()) + (points_ ? 1 : 0); }
   int OrderingCount() const { return n1_ + n2_; }
 
   const Evaluation& Evaluate(const double* z) {
@@ -436,11 +437,13 @@ class StoEvaluator {
   void Equalities(const Evaluation& ev, double* result, double* grad) const {
     const int nz = Dimension();
     const int m = EqualityCount();
-    for (int r = 0; r < m - 1; ++r) {
+    const int rate_rows = static_cast<int>(rates_.size());
+    for (int r = 0; r < rate_rows; ++r) {
       const int i = rates_[r];
       result[r] = ev.final_state(i);
       if (grad) for (int j = 0; j < nz; ++j) grad[r * nz + j] = ev.sensitivity(i, j);
     }
+    if (!points_) return;
     State g;
     result[m - 1] = PointingAngle(ev.final_state, grad ? &g : nullptr) - branch_offset_;
     if (grad) {
@@ -465,7 +468,7 @@ class StoEvaluator {
   void SetBranch(const double* z) {
     const Evaluation& ev = Evaluate(z);
     branch_offset_ = 0.0;
-    if (!ev.ok) return;
+    if (!ev.ok || !points_) return;
     const double two_pi = 2.0 * 3.14159265358979323846;
     branch_offset_ = two_pi * std::round(PointingAngle(ev.final_state, nullptr) / two_pi);
   }
@@ -505,6 +508,7 @@ class StoEvaluator {
   const int n1_;
   const int n2_;
   const std::vector<int> rates_;
+  const bool points_;  // the pointing condition (12) is a constraint (not for a stop)
   std::vector<double> last_z_;
   Evaluation eval_;
   int evaluations_ = 0;
@@ -637,9 +641,10 @@ void Recheck(const SwitchingTimeProblem& problem, const SwitchingTimeOptions& op
   const Model m = problem.vehicle.model;
   s.rate1_residual = m == Model::B ? 0.0 : s.final_state(1);
   s.rate2_residual = m == Model::A ? 0.0 : s.final_state(3);
-  s.pointing_residual = core::PointingResidual(problem.target, s.final_state);
-  s.pointing_error_rad = core::PointingError(problem.target, s.final_state);
-  s.points_at_target = core::PointsAtTarget(problem.target, s.final_state);
+  const bool points = problem.manoeuvre == core::Manoeuvre::kPoint;
+  s.pointing_residual = points ? core::PointingResidual(problem.target, s.final_state) : 0.0;
+  s.pointing_error_rad = points ? core::PointingError(problem.target, s.final_state) : 0.0;
+  s.points_at_target = points ? core::PointsAtTarget(problem.target, s.final_state) : true;
   s.final_time = s.schedule.final_time;
   s.shortest_arc = std::min(ShortestArc(s.schedule.u1.switch_times, s.final_time),
                             ShortestArc(s.schedule.u2.switch_times, s.final_time));
@@ -661,10 +666,12 @@ Multipliers KktMultipliers(const SwitchingTimeProblem& problem, const BangBangSc
       FinalStateSensitivity(problem.vehicle, problem.initial_state, schedule, tol, &xf);
   const std::vector<int> rates = RateIndices(problem.vehicle.model);
   const int nz = static_cast<int>(S.cols());
-  const int m = static_cast<int>(rates.size()) + 1;
+  const int rate_rows = static_cast<int>(rates.size());
+  const bool points = problem.manoeuvre == core::Manoeuvre::kPoint;
+  const int m = rate_rows + (points ? 1 : 0);
   Eigen::Matrix<double, Eigen::Dynamic, 4> dc_dx = Eigen::Matrix<double, Eigen::Dynamic, 4>::Zero(m, 4);
-  for (int r = 0; r < m - 1; ++r) dc_dx(r, rates[r]) = 1.0;
-  dc_dx.row(m - 1) = core::PointingResidualGradient(problem.target, xf).transpose();
+  for (int r = 0; r < rate_rows; ++r) dc_dx(r, rates[r]) = 1.0;
+  if (points) dc_dx.row(m - 1) = core::PointingResidualGradient(problem.target, xf).transpose();
   const Eigen::MatrixXd J = dc_dx * S;
   Eigen::VectorXd grad = Eigen::VectorXd::Zero(nz);
   grad(nz - 1) = 1.0;
@@ -830,7 +837,10 @@ std::vector<State> SampleBangBang(const Vehicle& vehicle, const State& x0, const
 
 void SwitchingTimeProblem::Validate() const {
   vehicle.Validate();
-  target.Validate();
+  if (manoeuvre != core::Manoeuvre::kPoint && manoeuvre != core::Manoeuvre::kStop) {
+    ThrowInvalid("unknown manoeuvre (enum value " + std::to_string(static_cast<int>(manoeuvre)) + ")");
+  }
+  if (manoeuvre == core::Manoeuvre::kPoint) target.Validate();
   ValidateInitialState(initial_state, vehicle.model);
   ValidateStructure(structure, vehicle.model);
 }
@@ -903,6 +913,22 @@ double ReferenceFinalTime(const SwitchingTimeProblem& problem) {
   const Vehicle& v = problem.vehicle;
   const State& x = problem.initial_state;
   const core::MassProperties& m = v.mass;
+  if (problem.manoeuvre == core::Manoeuvre::kStop) {
+    // Momentum to take out of each joint over the torque that takes it out: |p_i| / Q_i
+    // with p = M(theta2) q' (p1 changes only by Q1, p2 also by dT/dtheta2). Summed, not
+    // maxed: a scale for guesses and the bound on t_f, not a bound itself.
+    const Eigen::Vector2d p = core::MassMatrix(m, x(2)) * Eigen::Vector2d(x(1), x(3));
+    double t = 0.0;
+    if (v.model == Model::A) {
+      t = std::abs(p(0)) / v.torque_limit_1;
+    } else if (v.model == Model::B) {
+      t = m.I2 * std::abs(x(3)) / v.torque_limit_2;
+    } else {
+      t = std::abs(p(0)) / (v.torque_limit_1 + (1.0 - v.Alpha()) * v.torque_limit_2) +
+          std::abs(p(1)) / v.torque_limit_2;
+    }
+    return std::max(t, 1e-3);
+  }
   double inertia, torque, rate, pointing;
   if (v.model == Model::A) {
     inertia = m.I3 + m.I2 + 2.0 * m.I4 * std::cos(x(2));
@@ -1141,6 +1167,7 @@ SwitchingSignCheck CheckSwitchingSigns(const SwitchingTimeProblem& problem, cons
   SwitchingSignCheck out;
   out.computed = true;
   out.final_costate = mult.final_costate;
+  out.initial_costate = lambda;
   out.stationarity_residual = mult.stationarity_residual;
   out.hamiltonian_final = 1.0 + mult.final_costate.dot(core::StateDerivative(v, xf, arcs.back().u));
   out.violation = -kInf;
@@ -1167,8 +1194,29 @@ SwitchingSignCheck CheckSwitchingSigns(const SwitchingTimeProblem& problem, cons
   return out;
 }
 
-std::vector<BangBangStructure> DefaultStructures(Model model) {
+std::vector<BangBangStructure> DefaultStructures(Model model, core::Manoeuvre manoeuvre) {
   std::vector<BangBangStructure> out;
+  if (manoeuvre == core::Manoeuvre::kStop) {
+    // A stop has one (A, B) or two (C, D) terminal conditions and t_f free: a constant
+    // control stops a one-axis model; C and D need at least one switch between them.
+    for (int sign1 : {-1, +1}) {
+      for (int sign2 : {-1, +1}) {
+        for (int n1 = 0; n1 <= 2; ++n1) {
+          for (int n2 = 0; n2 <= 2; ++n2) {
+            const bool one_axis = model == Model::A || model == Model::B;
+            if (one_axis ? (n1 != 0 || n2 != 0) : (n1 == 0 && n2 == 0)) continue;
+            if (model == Model::A && sign2 != +1) continue;  // u2: the lock's, not a control
+            if (model == Model::B && sign1 != +1) continue;
+            BangBangStructure s;
+            s.u1 = {sign1, n1};
+            s.u2 = {sign2, n2};
+            out.push_back(s);
+          }
+        }
+      }
+    }
+    return out;
+  }
   if (model == Model::A || model == Model::B) {
     for (int n = 1; n <= 3; ++n) {
       for (int sign : {+1, -1}) {
@@ -1217,6 +1265,10 @@ bool StructureSearchOptions::IsValid(std::string* error) const {
     if (error) *error = "sign_check_samples must be >= 2, got " + std::to_string(sign_check_samples);
     return false;
   }
+  if (!(max_solve_time_ms > 0.0)) {
+    if (error) *error = "max_solve_time_ms must be > 0, got " + Num(max_solve_time_ms);
+    return false;
+  }
   for (const BangBangStructure& s : structures) {
     if (std::abs(s.u1.initial_sign) != 1 || std::abs(s.u2.initial_sign) != 1 || s.u1.switch_count < 0 ||
         s.u2.switch_count < 0 || s.u1.switch_count > kMaxSwitchCount || s.u2.switch_count > kMaxSwitchCount) {
@@ -1240,18 +1292,24 @@ std::string StructureSearchSummary::BriefReport() const {
   return out.str();
 }
 
-StructureSearchSummary SearchSwitchingStructures(const Vehicle& vehicle, const State& initial_state,
-                                                 const core::Target& target, const StructureSearchOptions& options) {
+namespace {
+
+// The search of SearchSwitchingStructures / SearchStopStructures for `base` (its structure
+// is ignored: every structure of the options is tried).
+StructureSearchSummary SearchStructures(const SwitchingTimeProblem& base, const StructureSearchOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   std::string error;
   if (!options.IsValid(&error)) ThrowInvalid("invalid StructureSearchOptions: " + error);
   const std::vector<BangBangStructure> structures =
-      options.structures.empty() ? DefaultStructures(vehicle.model) : options.structures;
-  SwitchingTimeProblem problem;
-  problem.vehicle = vehicle;
-  problem.initial_state = initial_state;
-  problem.target = target;
+      options.structures.empty() ? DefaultStructures(base.vehicle.model, base.manoeuvre) : options.structures;
+  SwitchingTimeProblem problem = base;
   problem.structure = structures.front();
+  // The sign check's problem: `base` with the structure of the schedule checked.
+  auto with_structure = [&base](const BangBangStructure& s) {
+    SwitchingTimeProblem p = base;
+    p.structure = s;
+    return p;
+  };
   for (const BangBangStructure& s : structures) {
     problem.structure = s;
     problem.Validate();  // throws with the reason
@@ -1263,11 +1321,18 @@ StructureSearchSummary SearchSwitchingStructures(const Vehicle& vehicle, const S
   std::uniform_real_distribution<double> jitter(-0.4, 0.4);
   std::uniform_real_distribution<double> scale(0.4, 2.0);
   const double fixed_scales[] = {1.0, 0.7, 1.4, 0.5, 2.0};
+  auto out_of_time = [&] {
+    if (!(Milliseconds(start) > options.max_solve_time_ms)) return false;
+    out.timed_out = true;
+    return true;
+  };
   for (const BangBangStructure& s : structures) {
+    if (out_of_time()) break;
     problem.structure = s;
     SwitchingTimeSummary best_of_structure;
     bool have = false;
     for (int k = 0; k < options.starts_per_structure; ++k) {
+      if (k > 0 && out_of_time()) break;
       SwitchingTimeGuess guess;
       guess.final_time = t_ref * (k < 5 ? fixed_scales[k] : scale(rng));
       auto spread = [&](int n, std::vector<double>& times) {
@@ -1306,10 +1371,11 @@ StructureSearchSummary SearchSwitchingStructures(const Vehicle& vehicle, const S
   }
   // Pontryagin sign check of the best; where (18) is violated, add a switch pair there.
   if (out.found && options.max_refinements > 0) {
-    out.best.sign_check = CheckSwitchingSigns({vehicle, initial_state, target, out.best.effective_structure},
+    out.best.sign_check = CheckSwitchingSigns(with_structure(out.best.effective_structure),
                                               out.best.schedule, options.sign_check_samples,
                                               options.solver.integration_tolerance);
     for (int round = 0; round < options.max_refinements; ++round) {
+      if (out_of_time()) break;
       const SwitchingSignCheck check = out.best.sign_check;
       if (!(check.violation > options.sign_violation_tolerance)) break;
       // Flip the violating control around the worst time, on a sub-interval of its arc there:
@@ -1345,7 +1411,7 @@ StructureSearchSummary SearchSwitchingStructures(const Vehicle& vehicle, const S
         ++out.refinements;
         out.integrations += r.integrations;
         if (r.IsConverged()) {
-          r.sign_check = CheckSwitchingSigns({vehicle, initial_state, target, r.effective_structure}, r.schedule,
+          r.sign_check = CheckSwitchingSigns(with_structure(r.effective_structure), r.schedule,
                                              options.sign_check_samples, options.solver.integration_tolerance);
         }
         out.candidates.push_back(r);
@@ -1368,6 +1434,26 @@ StructureSearchSummary SearchSwitchingStructures(const Vehicle& vehicle, const S
   }
   out.solve_time_ms = Milliseconds(start);
   return out;
+}
+
+}  // namespace
+
+StructureSearchSummary SearchSwitchingStructures(const Vehicle& vehicle, const State& initial_state,
+                                                 const core::Target& target, const StructureSearchOptions& options) {
+  SwitchingTimeProblem problem;
+  problem.vehicle = vehicle;
+  problem.initial_state = initial_state;
+  problem.target = target;
+  return SearchStructures(problem, options);
+}
+
+StructureSearchSummary SearchStopStructures(const Vehicle& vehicle, const State& initial_state,
+                                            const StructureSearchOptions& options) {
+  SwitchingTimeProblem problem;
+  problem.vehicle = vehicle;
+  problem.initial_state = initial_state;
+  problem.manoeuvre = core::Manoeuvre::kStop;
+  return SearchStructures(problem, options);
 }
 
 }  // namespace retarget::planner

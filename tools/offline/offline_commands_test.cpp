@@ -562,4 +562,40 @@ TEST(FleetGenerate, AFileThatCannotBeWrittenIsAnEnvironmentError) {
   EXPECT_NE(r.err.find("cannot write /nonexistent-dir/fleet.yaml"), std::string::npos) << r.err;
 }
 
+// retarget plan --stop: brake to rest in minimum time, angles free.
+TEST(OfflinePlanStop, ModelAStopsAtFullTorqueAgainstItsRate) {
+  // Elbow locked at 0.5 rad: the one-axis inertia about the shoulder is I3 + I2 + 2 I4 cos 0.5.
+  const nlohmann::json j = PlanJson({"--model", "A", "--stop", "--initial-state", "0.2,-1.5,0.5,0", "--torque-limits", "0.5,1"});
+  ASSERT_EQ(j.value("status", ""), "optimal") << j.dump();
+  EXPECT_EQ(j.value("manoeuvre", ""), "stop");
+  const double inertia = 1.0 + 0.25 + 2.0 * 0.375 * std::cos(0.5);
+  EXPECT_NEAR(Tf(j), inertia * 1.5 / 0.5, 1e-12);
+  ASSERT_EQ(j["segments"].size(), 1u);
+  EXPECT_EQ(j["segments"][0]["u1"], 1.0);  // against the negative rate
+  EXPECT_LT(std::abs(j["final_state"][1].get<double>()), 1e-10);
+}
+
+TEST(OfflinePlanStop, ModelCMeetsTheShoulderMomentumBound) {
+  // p1 = dT/dtheta1' = (I3 + I2 + 2 I4 cos x3) x2 + (I2 + I4 cos x3) x4 changes only by T1 u1.
+  const double c = std::cos(0.5);
+  const double p1 = (1.0 + 0.25 + 2.0 * 0.375 * c) * 1.2 + (0.25 + 0.375 * c) * -0.8;
+  const nlohmann::json j = PlanJson({"--model", "C", "--stop", "--initial-state", "0,1.2,0.5,-0.8"});
+  ASSERT_EQ(j.value("status", ""), "optimal") << j.dump();
+  EXPECT_NEAR(Tf(j), std::abs(p1), 1e-9);
+  EXPECT_LT(std::abs(j["final_state"][1].get<double>()), 1e-8);
+  EXPECT_LT(std::abs(j["final_state"][3].get<double>()), 1e-8);
+}
+
+TEST(OfflinePlanStop, AStopHasNoTargetAndAPointingNeedsOne) {
+  const CliRun both = RunCli({"plan", "--model", "C", "--stop", "--psi-deg", "30"});
+  EXPECT_EQ(both.exit_code, 2);
+  EXPECT_NE(both.err.find("--stop takes no --psi-deg"), std::string::npos) << both.err;
+  const CliRun neither = RunCli({"plan", "--model", "C"});
+  EXPECT_EQ(neither.exit_code, 2);
+  EXPECT_NE(neither.err.find("--psi-deg is required"), std::string::npos) << neither.err;
+  const CliRun at_rest = RunCli({"plan", "--model", "D", "--stop", "--initial-state", "1,0,2,0", "--json"});
+  EXPECT_EQ(at_rest.exit_code, 0) << at_rest.err;
+  EXPECT_EQ(nlohmann::json::parse(at_rest.out).value("tf", -1.0), 0.0);
+}
+
 }  // namespace

@@ -245,6 +245,7 @@ nlohmann::json SummaryToJson(const planner::PlanSummary& s, const ChosenVehicle*
   j["optimal"] = s.IsOptimal();
   j["message"] = s.message;
   j["model"] = std::string(core::ModelName(s.model));
+  j["manoeuvre"] = std::string(core::ManoeuvreName(s.manoeuvre));
   j["psi_deg"] = Finite(s.target_angle_rad * 180.0 / kPi);
   j["psi_rad"] = Finite(s.target_angle_rad);
   j["distance"] = Finite(s.target_distance);

@@ -22,6 +22,8 @@ struct PlanArgs {
   std::string distance = "100";
   std::string initial_state;
   bool json = false;
+  bool stop = false;
+  bool psi_given = false;
   bool mbc_first = false;
   double max_time_ms = 2000.0;
 };
@@ -49,7 +51,18 @@ int RunPlan(const PlanArgs& args) {
     std::cerr << "retarget plan: " << e.what() << std::endl;
     return kExitUsage;
   }
+  if (args.stop == args.psi_given) {
+    const std::string why = args.stop ? "--stop takes no --psi-deg (a stop has no target)"
+                                      : "--psi-deg is required (or --stop, to brake to rest)";
+    if (args.json) {
+      std::cout << nlohmann::json{{"status", "invalid_problem"}, {"optimal", false}, {"message", why}}.dump()
+                << std::endl;
+    }
+    std::cerr << "retarget plan: " << why << std::endl;
+    return kExitUsage;
+  }
   problem.target.angle_rad = args.psi_deg * kPi / 180.0;
+  if (args.stop) problem.manoeuvre = core::Manoeuvre::kStop;
   planner::PlannerOptions options;
   options.minimizing_boundary_condition_first = args.mbc_first;
   options.max_solve_time_ms = args.max_time_ms;
@@ -89,8 +102,11 @@ void AddPlanCommand(CLI::App& app, int& exit_code) {
                   "With --vehicle: solve a vehicle of this fleet file (the format of vehicles.yaml, SI "
                   "links included), starting at its initial_state; excludes --inertias, --torque-limits");
   cmd->add_option("--vehicle", args->vehicle.vehicle_id, "With --fleet: the id of the vehicle to solve");
-  cmd->add_option("--psi-deg", args->psi_deg, "Target angle Psi in degrees (any sign and size)")
-      ->required();
+  CLI::Option* psi = cmd->add_option("--psi-deg", args->psi_deg,
+                                     "Target angle Psi in degrees (any sign and size); required unless --stop");
+  cmd->add_flag("--stop", args->stop,
+                "Brake to rest instead: the minimum-time stop from --initial-state, angles free "
+                "(no target; --distance is ignored)");
   cmd->add_option("--distance", args->distance,
                   "Target distance R in units of L1 (> 1), or 'inf' for a direction")
       ->capture_default_str();
@@ -102,7 +118,10 @@ void AddPlanCommand(CLI::App& app, int& exit_code) {
                 "Run the minimizing-boundary-condition method (Sec. IV) first, as the paper does");
   cmd->add_option("--max-time-ms", args->max_time_ms, "Wall-time budget of the solve, ms")
       ->capture_default_str();
-  cmd->callback([args, &exit_code] { exit_code = RunPlan(*args); });
+  cmd->callback([args, psi, &exit_code] {
+    args->psi_given = psi->count() > 0;
+    exit_code = RunPlan(*args);
+  });
 }
 
 }  // namespace retarget::tools::offline

@@ -118,6 +118,15 @@ double ShoulderAngularMomentum(const MassProperties& mass, const State& x);
 /// the intended angle is left (it was flown as 29.1 deg). Target::Validate refuses more.
 inline constexpr double kMaxTargetAngleMagnitudeRad = 1e6;
 
+/// What a manoeuvre must end in. Both end at rest (Eq. (11)) in minimum time (Eq. (9)).
+enum class Manoeuvre {
+  kPoint,  ///< link 2 pointing at the target, Eq. (12): the paper's problem
+  kStop,   ///< rest only, the angles free (brake to rest; the target plays no part)
+};
+
+/// "point", "stop".
+std::string_view ManoeuvreName(Manoeuvre manoeuvre);
+
 /// A target: angle Psi (rad) seen from the shoulder and distance R in units of L1.
 /// R = +infinity is a pure direction.
 struct Target {

@@ -44,6 +44,11 @@
 // switch of some control left) may return a neighbouring extremal ~2e-5 slower (the cache
 // solves those exactly).
 //
+// A stop (PlanningProblem::manoeuvre = kStop, brake to rest with the angles free) is solved
+// otherwise: closed form for A and B, the switching-time structure search for C and D, each
+// verified by integrating the costate equations from the costate the search implies
+// (planner/src/stop.hpp). Stops are not cached.
+//
 // Nothing here throws for a bad problem: Solve() reports PlanStatus::kInvalidProblem with a
 // message naming the bad field. Only the Planner constructor throws, for invalid options.
 // Thread safety: Planner::Solve may be called concurrently from several threads on one
@@ -70,11 +75,13 @@ class WarmStartCache;  // planner.cpp
 using Costate = Eigen::Vector4d;  ///< lambda = (lambda1..lambda4), Eq. (14); lambda0 = 1
 
 /// What to solve: point link 2 of `vehicle` at `target` in minimum time, from
-/// `initial_state` at rest at the end (Eqs. (9)-(12)).
+/// `initial_state` at rest at the end (Eqs. (9)-(12)); or, for a stop, come to rest in
+/// minimum time with the angles free (brake to rest: Eqs. (9)-(11), the target ignored).
 struct PlanningProblem {
   core::Vehicle vehicle;                              ///< model, mass properties, torque limits
   core::State initial_state = core::State::Zero();    ///< x(0), Eq. (10) by default (rest)
   core::Target target;                                ///< Psi (rad, any value) and R (> 1, inf ok)
+  core::Manoeuvre manoeuvre = core::Manoeuvre::kPoint;  ///< point at the target, or stop
 
   /// True when the problem can be solved; otherwise false and *error (if given) names the
   /// bad field and value: non-finite state, Psi not finite, R <= 1 or NaN, a torque limit or
@@ -228,6 +235,7 @@ struct PlanSummary {
   std::string message;  ///< one line: why this status (names the failing check)
 
   core::Model model = core::Model::C;
+  core::Manoeuvre manoeuvre = core::Manoeuvre::kPoint;  ///< as solved
   double target_angle_rad = 0.0;  ///< Psi as solved: wrapped to (-pi, pi]
   double target_distance = 0.0;   ///< R
   core::State initial_state = core::State::Zero();

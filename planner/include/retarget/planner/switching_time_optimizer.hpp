@@ -29,6 +29,13 @@
 // t_f = 0) and a wrapped angle sends iterates to an extra full turn. The re-check evaluates
 // (12) and PointsAtTarget themselves.
 //
+// The same machinery solves the brake-to-rest problem (SwitchingTimeProblem::manoeuvre =
+// core::Manoeuvre::kStop): minimise t_f subject to (11) alone, the angles free. Its
+// transversality conditions lambda1(t_f) = lambda3(t_f) = 0 hold by construction of the
+// recovered costate (the constraints do not involve the angles), so the sign check below is
+// again Pontryagin's condition (18) for that problem. DefaultStructures gives the stop its
+// own structures (fewer switches: each control may keep its sign throughout).
+//
 // The result is a local minimum of t_f for one structure. SearchSwitchingStructures() tries
 // the plausible structures from several starts, returns the fastest feasible one together
 // with every candidate, and checks it against Pontryagin's sign condition (18) with a costate
@@ -43,6 +50,7 @@
 
 #include "retarget/core/dynamics.hpp"
 
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -138,8 +146,10 @@ std::vector<core::State> SampleBangBang(const core::Vehicle& vehicle, const core
 struct SwitchingTimeProblem {
   core::Vehicle vehicle;
   core::State initial_state = core::State::Zero();  ///< x(0), Eq. (10) by default (rest)
-  core::Target target;
+  core::Target target;  ///< ignored (and not validated) for a stop
   BangBangStructure structure;
+  /// kPoint: Eqs. (11), (12) at t_f; kStop: (11) only (brake to rest, angles free).
+  core::Manoeuvre manoeuvre = core::Manoeuvre::kPoint;
 
   /// Throws std::invalid_argument naming what is wrong: bad vehicle or target
   /// (core::Vehicle/Target::Validate), non-finite initial state, a sign other than +-1, a
@@ -227,6 +237,7 @@ struct SwitchingSignCheck {
   double time = 0.0;       ///< time of the worst sample, time unit
   double hamiltonian_final = 0.0;  ///< 1 + lambda(t_f)^T f(x(t_f), u(t_f)), 0 at a KKT point
   core::State final_costate = core::State::Zero();  ///< lambda(t_f) from the multipliers
+  core::State initial_costate = core::State::Zero();  ///< lambda(0) = Phi(t_f, 0)^T lambda(t_f)
   double stationarity_residual = 0.0;  ///< || grad t_f + J^T nu || (see SwitchingTimeOptions)
 };
 
@@ -247,9 +258,9 @@ struct SwitchingTimeSummary {
   core::State final_state = core::State::Zero();  ///< x(t_f), re-integrated
   double rate1_residual = 0.0;     ///< x2(t_f), Eq. (11) (0 by construction for model B)
   double rate2_residual = 0.0;     ///< x4(t_f), Eq. (11) (0 by construction for model A)
-  double pointing_residual = 0.0;  ///< left side of Eq. (12) at t_f
-  double pointing_error_rad = 0.0; ///< core::PointingError at t_f (0 on target, +-pi away)
-  bool points_at_target = false;   ///< core::PointsAtTarget at t_f
+  double pointing_residual = 0.0;  ///< left side of Eq. (12) at t_f (0 for a stop)
+  double pointing_error_rad = 0.0; ///< core::PointingError at t_f (0 on target, +-pi away; 0 for a stop)
+  bool points_at_target = false;   ///< core::PointsAtTarget at t_f (true for a stop: nothing to point at)
   double shortest_arc = 0.0;       ///< shortest constant-sign arc of either control, time unit
   double stationarity_residual = 0.0;  ///< first-order optimality residual (see options); 0 if not reached
   /// Pontryagin sign check; computed only by SearchSwitchingStructures (for its best) or on
@@ -287,7 +298,12 @@ SwitchingTimeSummary SolveSwitchingTimes(const SwitchingTimeProblem& problem,
 /// The structures SearchSwitchingStructures() tries by default. Models C and D: u1 with
 /// 1 to 3 switches, u2 with 1 or 2, each with either initial sign (24 structures).
 /// Model A: u1 with 1 to 3 switches, either sign; model B: u2 likewise (6 structures).
-std::vector<BangBangStructure> DefaultStructures(core::Model model);
+///
+/// A stop (core::Manoeuvre::kStop): models C and D, each control with 0 to 2 switches, not
+/// both 0, either initial sign (32 structures); model A: u1 constant, model B: u2 constant,
+/// either sign (2 structures).
+std::vector<BangBangStructure> DefaultStructures(core::Model model,
+                                                 core::Manoeuvre manoeuvre = core::Manoeuvre::kPoint);
 
 /// Options of SearchSwitchingStructures().
 struct StructureSearchOptions {
@@ -316,6 +332,10 @@ struct StructureSearchOptions {
   /// switch pair is born as a sign change of H_ui over an interval that is narrow near a
   /// change of structure; denser sampling sees it earlier, at linear cost (~1 ms per 256).
   int sign_check_samples = 1024;
+  /// Wall-time budget of the whole search, ms: no new solve starts once it is spent (the
+  /// one running finishes; each is bounded by solver.max_evaluations), and the summary says
+  /// timed_out. Infinity: no budget.
+  double max_solve_time_ms = std::numeric_limits<double>::infinity();
 
   /// True when starts_per_structure is in [1, 100], max_refinements in [0, 20],
   /// sign_violation_tolerance > 0, sign_check_samples >= 2, every structure is well formed
@@ -334,6 +354,7 @@ struct StructureSearchSummary {
   /// t_f; +infinity when no other structure converged. Small values mean the optimum is
   /// nearly shared by two structures (near a structure change).
   double runner_up_relative_gap = 0.0;
+  bool timed_out = false;         ///< max_solve_time_ms ran out before every structure was tried
   int refinements = 0;            ///< switch pairs inserted after a failed sign check
   int solves = 0;                 ///< SolveSwitchingTimes calls
   int integrations = 0;           ///< propagations over all solves
@@ -350,5 +371,12 @@ StructureSearchSummary SearchSwitchingStructures(const core::Vehicle& vehicle,
                                                  const core::State& initial_state,
                                                  const core::Target& target,
                                                  const StructureSearchOptions& options = {});
+
+/// The same search for the brake-to-rest problem (core::Manoeuvre::kStop) from
+/// `initial_state`: the fastest bang-bang schedule bringing both rates to zero, checked
+/// against Pontryagin's sign condition (18) for that problem. Throws std::invalid_argument
+/// for a bad vehicle, initial state or options.
+StructureSearchSummary SearchStopStructures(const core::Vehicle& vehicle, const core::State& initial_state,
+                                            const StructureSearchOptions& options = {});
 
 }  // namespace retarget::planner
