@@ -36,6 +36,13 @@ if(TARGET retarget_cli_online)
 endif()
 
 if(BUILD_TESTING AND TARGET retarget_cli_online)
+  # `retarget plot` on a recording made for the purpose (issue 13): the pointing-error panel
+  # (log scale) and the re-plan and identification marks on every panel, read back from the
+  # figure (--summary-json); a CSV without record's issue-13 columns still plots. Debian's
+  # python3 with matplotlib, as `retarget plot` runs it.
+  add_test(NAME tools.plot_loop COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/plot/plot_telemetry_test.py)
+  set_tests_properties(tools.plot_loop PROPERTIES TIMEOUT 120
+                       ENVIRONMENT "RETARGET_BIN=$<TARGET_FILE:retarget>")
   # The exit-code table of every subcommand, the `retarget` binary run as a child process.
   include(RetargetTesting)
   retarget_add_integration_test(tools.exit_codes

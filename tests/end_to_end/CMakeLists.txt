@@ -9,10 +9,11 @@ foreach(scenario nominal mismatch bad_requests bad_samples fleet_file faults)
     TIMEOUT 240)
 endforeach()
 # Closed loop on a vehicle that is not the planner's: identification in flight (issue 13).
+# Also recorded and plotted: `retarget record` and `retarget plot --summary-json` of one loop.
 retarget_add_integration_test(e2e.identification
   SOURCES identification_test.cpp
-  LINK retarget_dds retarget_planner
-  PROCESSES plant_sim planner executor
+  LINK retarget_dds retarget_planner nlohmann_json::nlohmann_json
+  PROCESSES plant_sim planner executor retarget
   TIMEOUT 300)
 
 # The nominal case under CPU load: the same executable, one case, run alone.

@@ -6,9 +6,16 @@
 #include "system_fixture.hpp"
 
 #include "retarget/planner/planner.hpp"
+#include "retarget/test/child_process.hpp"
+#include "retarget/test/files.hpp"
 
+#include <nlohmann/json.hpp>
+
+#include <chrono>
 #include <cstdio>
 #include <regex>
+#include <thread>
+#include <vector>
 
 namespace retarget::e2e {
 namespace {
@@ -111,6 +118,64 @@ TEST_P(Identification, ReachesNearlyTheTrueVehiclesMinimumTime) {
       std::printf("    %s\n", s.reason().c_str());
     }
   }
+}
+
+// `retarget record` and `retarget plot` of this closed loop (issue 13): the recording carries
+// the executor's identified vehicle and its statuses' sim times, so the plot marks the
+// identification update and every flown re-plan, on a log-scale pointing-error panel too.
+TEST(IdentificationRecorded, ThePlotMarksTheIdentificationAndEveryFlownReplan) {
+  System system(RETARGET_TEST_NAME, [&](const std::string& dir) { TruePlant(dir, "sc-c", Perturbed()); });
+  const std::string dir = test::MakeTempDir("retarget-e2e-plot");
+  const std::string csv = dir + "/run.csv";
+  test::ChildProcess record({RETARGET_PROCESS_RETARGET, "record", "--domain-id", std::to_string(system.domain()),
+                             "--config", system.config_dir(), "--vehicle", "sc-c", "--out", csv, "--until-final",
+                             "--duration", "60"});
+  // The recorder takes no history: the request waits until its readers have telemetry.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(15);
+  while (test::ReadFile(csv).find("\ntelemetry,") == std::string::npos && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_NE(test::ReadFile(csv).find("\ntelemetry,"), std::string::npos) << record.Describe();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // its status reader matched too
+  const std::uint64_t id = system.Send("sc-c", 90.0);
+  const auto final_status = system.WaitFinal("sc-c", id, std::chrono::seconds(60));
+  ASSERT_TRUE(final_status) << system.Describe();
+  ASSERT_EQ(final_status->state(), msg::RetargetState::COMPLETED) << Show(final_status);
+  const auto recorded = record.WaitForExit(std::chrono::seconds(20));
+  ASSERT_TRUE(recorded && recorded->Succeeded()) << record.Describe();
+
+  // Flown re-plans: the executor's "executing re-plan N" statuses, as the test saw them.
+  std::vector<std::string> flown;
+  for (const auto& s : system.AllStatuses()) {
+    if (s.vehicle_id() == "sc-c" && s.source() == msg::StatusSource::SOURCE_EXECUTOR &&
+        s.reason().to_string().rfind("executing re-plan ", 0) == 0) {
+      flown.push_back(s.reason().to_string());
+    }
+  }
+  ASSERT_GE(flown.size(), 1u) << "no re-plan was flown: nothing to mark";
+
+  const std::string summary = dir + "/summary.json";
+  test::ChildProcess plot({RETARGET_PROCESS_RETARGET, "plot", csv, "--out", dir + "/run.png", "--summary-json",
+                           summary});
+  const auto plotted = plot.WaitForExit(std::chrono::seconds(60));
+  ASSERT_TRUE(plotted && plotted->Succeeded()) << plot.Describe();
+  const nlohmann::json panels = nlohmann::json::parse(test::ReadFile(summary)).at("panels");
+  ASSERT_EQ(panels.size(), 4u) << panels.dump();
+  const nlohmann::json& pointing = panels.back();
+  EXPECT_EQ(pointing.at("name"), "pointing_error");
+  EXPECT_EQ(pointing.at("yscale"), "log");
+  for (const nlohmann::json& panel : panels) {
+    const auto replans = panel.at("replan_marks").get<std::vector<double>>();
+    const auto identified = panel.at("identification_marks").get<std::vector<double>>();
+    EXPECT_EQ(replans.size(), flown.size()) << panel.dump();
+    ASSERT_GE(identified.size(), 1u) << panel.dump();
+    // The vehicle is identified before the re-plan made for it takes effect.
+    if (!replans.empty()) {
+      EXPECT_LT(identified.front(), replans.front()) << panel.dump();
+    }
+  }
+  EXPECT_GE(pointing.at("replan_request_marks").size(), flown.size()) << pointing.dump();
+  std::printf("plot of the recorded loop: %s\n", pointing.dump().c_str());
 }
 
 // A stuck elbow (the plant's actuators.stuck_joint: 2): the executor sees joint 2 not respond

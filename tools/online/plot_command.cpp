@@ -20,6 +20,7 @@ struct PlotArgs {
   std::string csv;
   std::string out;
   std::string vehicle;
+  std::string summary_json;
 };
 
 int RunPlot(const PlotArgs& args) {
@@ -32,6 +33,10 @@ int RunPlot(const PlotArgs& args) {
   if (!args.vehicle.empty()) {
     argv.push_back("--vehicle");
     argv.push_back(args.vehicle);
+  }
+  if (!args.summary_json.empty()) {
+    argv.push_back("--summary-json");
+    argv.push_back(args.summary_json);
   }
   std::vector<char*> raw;
   for (auto& a : argv) raw.push_back(a.data());
@@ -60,11 +65,14 @@ int RunPlot(const PlotArgs& args) {
 
 void AddPlotCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<PlotArgs>();
-  CLI::App* cmd = app.add_subcommand("plot", "plot a recorded CSV: controls and states against time");
+  CLI::App* cmd = app.add_subcommand(
+      "plot", "plot a recorded CSV: controls, states, pointing error; re-plans and identifications marked");
   cmd->add_option("csv", args->csv, "CSV written by `retarget record`")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", args->out, "PNG file to write")->required();
   cmd->add_option("--vehicle", args->vehicle, "vehicle to plot (default: the first recorded)")
       ->check(VehicleIdValidator());
+  cmd->add_option("--summary-json", args->summary_json,
+                  "also write the panels drawn and their re-plan and identification marks to this JSON file");
   cmd->callback([args, &exit_code] { exit_code = RunPlot(*args); });
 }
 
