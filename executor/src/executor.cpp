@@ -161,6 +161,7 @@ void Executor::JournalExecution(const std::string& vehicle_id, const VehicleTrac
   f.Add(e.planned_time).Add(e.first_torque_time).Add(e.command_id).Add(e.command_end_time);
   f.Add(std::uint64_t{e.replans}).Add(track.next_command_id).Add(std::uint64_t{e.segments.size()});
   for (const core::TorqueSegment& g : e.segments) f.Add(g.start_time).Add(g.end_time).Add(g.u1).Add(g.u2);
+  f.Add(e.manoeuvre == core::Manoeuvre::kStop);  // absent before stops existed: a pointing
   journal_->Append(f.str());
   ++journal_appends_;
   dirty_ = true;
@@ -248,6 +249,7 @@ Outputs Executor::Recover(double wall_time) {
             e.segments.push_back(core::TorqueSegment{j.Number(13 + 4 * k), j.Number(14 + 4 * k),
                                                      j.Number(15 + 4 * k), j.Number(16 + 4 * k)});
           }
+          if (j.size() > 13 + 4 * n && j.Flag(13 + 4 * n)) e.manoeuvre = core::Manoeuvre::kStop;
           track.execution = e;
         } else if (j.tag() == "F") {
           StatusUpdate u;
@@ -389,6 +391,7 @@ Command Executor::MakeCommand(const std::string& vehicle_id, VehicleTrack& track
   c.request_id = track.execution->request_id;
   c.target = schedule.target;
   c.segments = core::ShiftSegments(schedule.segments, start_sim_time);
+  c.hold = c.segments.empty();  // a stop of a vehicle at rest: no torque, nothing pending
   // The execution now follows this command: its prediction starts from the plan's initial
   // state at the start time, re-based on the first sample (see OnTelemetry).
   Execution& e = *track.execution;
@@ -501,7 +504,7 @@ Outputs Executor::OnSchedule(const Schedule& schedule, double wall_time) {
     return out;
   }
   if (track.execution && track.execution->request_id == schedule.request_id) return out;  // repeat
-  if (!schedule.optimal) return out;  // the planner's plan_failed is final and its own
+  if (!schedule.Flyable()) return out;  // the planner's plan_failed is final and its own
   track.awaiting_schedule.erase(schedule.request_id);
   NoteAdmission(schedule.vehicle_id, schedule.admission_seq, schedule.request_id);
   if (schedule.admission_seq < track.newest_seq) {
@@ -525,6 +528,7 @@ Outputs Executor::Start(VehicleTrack& track, const Schedule& schedule, double wa
   e.request_id = schedule.request_id;
   e.seq = schedule.admission_seq;
   e.target = schedule.target;
+  e.manoeuvre = schedule.manoeuvre;
   e.planned_time = schedule.final_time;
   e.last_telemetry_wall = wall_time;
   if (!track.latest) {
@@ -559,13 +563,15 @@ Outputs Executor::Start(VehicleTrack& track, const Schedule& schedule, double wa
   ex.command_made_from = now.sim_time;
   ex.command_is_replan = schedule.plan_start_sim_time >= 0;
   NoteSent(track, command.command_id, ex.command_made_from, ex.command_is_replan);
-  ex.last_pointing_error = core::PointingError(ex.target, now.state);
+  ex.last_pointing_error = PointingErrorOf(ex, now.state);
   JournalExecution(id, track);
   out.commands.push_back(std::move(command));
   out.statuses.push_back(MakeStatus(id, ex, RequestState::kExecuting,
-                                    "executing plan: t_f = " + Fmt(schedule.final_time) + ", " +
-                                        std::to_string(schedule.segments.size()) +
-                                        " segments from sim time " + Fmt(t0)));
+                                    std::string(ex.manoeuvre == core::Manoeuvre::kStop ? "executing stop"
+                                                                                       : "executing plan") +
+                                        ": t_f = " + Fmt(schedule.final_time) + ", " +
+                                        std::to_string(schedule.segments.size()) + " segments from sim time " +
+                                        Fmt(t0)));
   return out;
 }
 
@@ -573,7 +579,7 @@ Outputs Executor::Continue(VehicleTrack& track, const Schedule& schedule, double
   const std::string& id = schedule.vehicle_id;
   Execution& e = *track.execution;
   e.pending_replan.reset();
-  if (!schedule.optimal) {
+  if (!schedule.Flyable()) {
     // The next state may well be solvable: try again, within the re-plan budget.
     return RequestReplan(id, track, "re-plan " + std::to_string(e.replans) + " failed: " + schedule.reason,
                          wall_time);
@@ -668,6 +674,7 @@ Outputs Executor::RequestReplan(const std::string& vehicle_id, VehicleTrack& tra
   r.request_id = replan_id;
   r.replaces_request_id = e.request_id;
   r.target = e.target;
+  r.manoeuvre = e.manoeuvre;
   r.planning_lead_time = e.pending_replan_lead;
   if (const std::optional<core::Vehicle> identified = Identified(track, e)) {
     // Every re-plan is for the best vehicle known; the prediction of its plan follows it.
@@ -717,6 +724,10 @@ double Executor::DriftAngleTolerance(double since_anchor) const {
 double Executor::DriftRateTolerance() const {
   return std::max(options_.drift_rate_tolerance, kDriftSigmas * kSqrt2 * options_.telemetry_rate_noise_std);
 }
+double Executor::PointingErrorOf(const Execution& e, const core::State& x) {
+  return e.manoeuvre == core::Manoeuvre::kStop ? 0.0 : core::PointingError(e.target, x);
+}
+
 double Executor::CompletionPointingTolerance() const {
   return std::max(options_.completion_pointing_tolerance_rad,
                   kCompletionSigmas * kSqrt2 * options_.telemetry_angle_noise_std_rad);
@@ -748,7 +759,7 @@ std::optional<std::string> Executor::PredictedMiss(const VehicleTrack& track, Ex
   // below the completion tolerances.
   const core::State end = core::Propagate(*identified, sample.state, sample.sim_time, e.command_end_time,
                                           e.segments, 1e-2);
-  const double error = std::abs(core::PointingError(e.target, end));
+  const double error = std::abs(PointingErrorOf(e, end));
   const double rate = std::max(std::abs(end(1)), std::abs(end(3)));
   // The prediction starts from a measured state: its noise moves the end by about the angle
   // noise plus the rate noise times the time left. Five of those are not a miss.
@@ -921,7 +932,7 @@ Outputs Executor::FollowTelemetry(const TelemetrySample& sample, double wall_tim
   }
   e.last_telemetry_wall = wall_time;
   e.heard = true;
-  e.last_pointing_error = core::PointingError(e.target, sample.state);
+  e.last_pointing_error = PointingErrorOf(e, sample.state);
   const bool identified_differs = Identify(track, e, sample);
   if (options_.identification && e.identifier) {
     if (const std::optional<int> joint = e.identifier->UnresponsiveJoint()) {
@@ -982,12 +993,16 @@ Outputs Executor::FollowTelemetry(const TelemetrySample& sample, double wall_tim
     return {};
   }
   const double rate = std::max(std::abs(sample.state(1)), std::abs(sample.state(3)));
-  if (std::abs(e.last_pointing_error) <= CompletionPointingTolerance() && rate <= CompletionRateTolerance() &&
-      core::PointsAtTarget(e.target, sample.state)) {
+  const bool stop = e.manoeuvre == core::Manoeuvre::kStop;  // rest is all a stop asks
+  if ((stop || (std::abs(e.last_pointing_error) <= CompletionPointingTolerance() &&
+                core::PointsAtTarget(e.target, sample.state))) &&
+      rate <= CompletionRateTolerance()) {
     Outputs out;
     StatusUpdate done = MakeStatus(sample.vehicle_id, e, RequestState::kCompleted,
-                                   "at rest and aligned: pointing error " + Fmt(e.last_pointing_error, 3) +
-                                       " rad after " + std::to_string(e.replans) + " re-plans");
+                                   stop ? "stopped: at rest (rate " + Fmt(rate, 3) + ") after " +
+                                              std::to_string(e.replans) + " re-plans"
+                                        : "at rest and aligned: pointing error " + Fmt(e.last_pointing_error, 3) +
+                                              " rad after " + std::to_string(e.replans) + " re-plans");
     // Measured, not commanded: from the simulation time the first torque took effect to the
     // simulation time of the sample that showed rest and alignment.
     done.achieved_time = sample.sim_time - e.first_torque_time;
@@ -997,7 +1012,7 @@ Outputs Executor::FollowTelemetry(const TelemetrySample& sample, double wall_tim
   }
   if (sample.sim_time >= e.command_end_time + options_.settle_time) {
     return RequestReplan(sample.vehicle_id, track,
-                         "not at rest and aligned after the last torque: pointing error " +
+                         std::string(stop ? "not at rest after the stop's last torque" : "not at rest and aligned after the last torque") + ": pointing error " +
                              Fmt(e.last_pointing_error, 3) + " rad, rate " + Fmt(rate, 3),
                          wall_time);
   }

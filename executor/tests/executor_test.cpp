@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 namespace retarget::executor {
@@ -613,6 +614,98 @@ TEST(Executor, PlannedStatusWithoutScheduleTimesOutWithAReason) {
   EXPECT_EQ(out.statuses[0].state, RequestState::kAborted);
   EXPECT_NE(out.statuses[0].reason.find("schedule did not arrive"), std::string::npos);
   EXPECT_TRUE(ex.Tick(10.0).statuses.empty());  // once
+}
+
+// A stop of model A (one-axis inertia 2 at a straight elbow) moving at rate 1: full torque
+// against the rate for t_f = 2, from `start` (sim time), from the state x0 the plan starts at.
+Schedule StopA(std::uint64_t request_id, double start, const core::State& x0) {
+  Schedule s;
+  s.vehicle_id = "sc-a";
+  s.request_id = request_id;
+  s.optimal = true;
+  s.manoeuvre = core::Manoeuvre::kStop;
+  s.target = core::Target{0.0, std::numeric_limits<double>::infinity()};
+  s.initial_state = x0;
+  s.plan_start_sim_time = start;
+  s.final_time = 2.0 * std::abs(x0(1));
+  if (s.final_time > 0) s.segments = {{0.0, s.final_time, x0(1) > 0 ? -1.0 : 1.0, 0}};
+  return s;
+}
+
+// Runs the executor against the plant until a final status (at most `steps` samples of 0.01).
+std::optional<StatusUpdate> RunToFinal(Executor& ex, FakePlant& plant, double& wall, int steps = 600) {
+  for (int i = 0; i < steps; ++i) {
+    Outputs o = ex.OnTelemetry(plant.Step(0.01), wall += 0.01);
+    for (const auto& c : o.commands) Fly(ex, plant, c);
+    for (const auto& st : o.statuses) {
+      if (st.state != RequestState::kExecuting) return st;
+    }
+  }
+  return std::nullopt;
+}
+
+// A stop asks rest, not alignment: it completes pointing wherever it stopped.
+TEST(Executor, AStopCompletesAtRestWhereverItPoints) {
+  Executor ex({{"sc-a", ModelA()}}, Options());
+  FakePlant plant;
+  plant.x = core::State(0.3, 1.0, 0.0, 0.0);
+  double wall = 0.0;
+  ex.OnTelemetry(plant.Step(0.01), wall);
+  const core::State x0 = core::Propagate(plant.vehicle, plant.x, plant.t, plant.t + 0.05, {});
+  Outputs out = ex.OnSchedule(StopA(5, plant.t + 0.05, x0), wall);
+  ASSERT_EQ(out.commands.size(), 1u);
+  EXPECT_FALSE(out.commands[0].hold);
+  Fly(ex, plant, out.commands[0]);
+  const std::optional<StatusUpdate> final_status = RunToFinal(ex, plant, wall);
+  ASSERT_TRUE(final_status);
+  EXPECT_EQ(final_status->state, RequestState::kCompleted) << final_status->reason;
+  EXPECT_EQ(final_status->reason.rfind("stopped: at rest", 0), 0u) << final_status->reason;
+  EXPECT_LT(std::abs(plant.x(1)), 1e-6);
+  EXPECT_GT(std::abs(core::PointingError(core::Target{0.0, 100.0}, plant.x)), 0.5);  // not aligned with anything
+  EXPECT_NEAR(final_status->achieved_time, 2.0, 0.01 + 1e-9);
+}
+
+// A stop of a vehicle at rest (t_f = 0, no segments) is a hold, complete at the next sample.
+TEST(Executor, AStopOfAVehicleAtRestIsAHoldThatCompletes) {
+  Executor ex({{"sc-a", ModelA()}}, Options());
+  FakePlant plant;
+  plant.x = core::State(0.3, 0.0, 0.0, 0.0);
+  double wall = 0.0;
+  ex.OnTelemetry(plant.Step(0.01), wall);
+  Outputs out = ex.OnSchedule(StopA(6, plant.t + 0.05, plant.x), wall);
+  ASSERT_EQ(out.commands.size(), 1u);
+  EXPECT_TRUE(out.commands[0].hold);
+  Fly(ex, plant, out.commands[0]);
+  const std::optional<StatusUpdate> final_status = RunToFinal(ex, plant, wall, 50);
+  ASSERT_TRUE(final_status);
+  EXPECT_EQ(final_status->state, RequestState::kCompleted) << final_status->reason;
+}
+
+// A restarted executor adopts a stop in flight as a stop (journaled): it completes at rest.
+TEST(Executor, ARestartedExecutorAdoptsAStopAsAStop) {
+  journal::MemoryJournal journal;
+  FakePlant plant;
+  plant.x = core::State(0.3, -1.0, 0.0, 0.0);
+  double wall = 0.0;
+  {
+    Executor ex({{"sc-a", ModelA()}}, Options(), &journal);
+    ex.Recover(0.0);
+    ex.OnTelemetry(plant.Step(0.01), wall);
+    const core::State x0 = core::Propagate(plant.vehicle, plant.x, plant.t, plant.t + 0.05, {});
+    Schedule stop = StopA(8, plant.t + 0.05, x0);
+    stop.admission_seq = 1;
+    Fly(ex, plant, ex.OnSchedule(stop, wall).commands.at(0));
+    for (int i = 0; i < 50; ++i) ex.OnTelemetry(plant.Step(0.01), wall += 0.01);
+    journal.Crash();
+  }
+  Executor again({{"sc-a", ModelA()}}, Options(), &journal);
+  again.Recover(wall);
+  ASSERT_EQ(again.ExecutingRequest("sc-a"), 8u);
+  const std::optional<StatusUpdate> final_status = RunToFinal(again, plant, wall);
+  ASSERT_TRUE(final_status);
+  EXPECT_EQ(final_status->state, RequestState::kCompleted) << final_status->reason;
+  EXPECT_EQ(final_status->replan_count, 0u) << final_status->reason;
+  EXPECT_LT(std::abs(plant.x(1)), 1e-6);
 }
 
 TEST(Executor, RestartAdoptsTheManoeuvreInFlightAndRemembersFinishedRequests) {

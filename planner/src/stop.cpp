@@ -89,8 +89,15 @@ PlanSummary SolveStop(const PlanningProblem& problem, const PlannerOptions& opti
   PlanSummary out;
   out.model = v.model;
   out.manoeuvre = core::Manoeuvre::kStop;
-  out.target_angle_rad = std::isfinite(problem.target.angle_rad) ? core::WrapAngle(problem.target.angle_rad) : 0.0;
-  out.target_distance = problem.target.distance;
+  // The target plays no part; a valid one is reported as given, any other as (0, infinity).
+  bool valid_target = true;
+  try {
+    problem.target.Validate();
+  } catch (const std::invalid_argument&) {
+    valid_target = false;
+  }
+  out.target_angle_rad = valid_target ? core::WrapAngle(problem.target.angle_rad) : 0.0;
+  out.target_distance = valid_target ? problem.target.distance : std::numeric_limits<double>::infinity();
   out.initial_state = x0;
   out.analytic_check_difference = std::numeric_limits<double>::quiet_NaN();
   out.points_at_target = true;  // nothing to point at
@@ -124,50 +131,76 @@ PlanSummary SolveStop(const PlanningProblem& problem, const PlannerOptions& opti
     schedule = OneAxisStop(v, x0);
     out.method = "closed form (one-axis stop)";
   } else {
-    StructureSearchOptions search;
-    search.solver.integration_tolerance = options.integration_tolerance;
-    search.starts_per_structure = 3;
-    if (options.max_solve_time_ms > 0.0) {
-      search.max_solve_time_ms = std::max(options.max_solve_time_ms - Milliseconds(start), 1e-3);
-    }
+    // The search in stages, each cheaper than the next and each ending the search when its
+    // answer is proven enough:
+    //   1. model C: u1 = -sign(p1) throughout, u2 with one or two switches. A schedule that
+    //      meets the momentum bound is minimal (most of model C's stops from random states);
+    //   2. each control with at most one switch (12 structures, 2 starts), pairs inserted where
+    //      (18) fails: kept when its signs satisfy (18);
+    //   3. otherwise every structure of DefaultStructures(kStop), 3 starts.
+    // Stage 2 finds what stage 3 finds on every case of Stop.TheStagedSearchFindsWhatTheExhaustiveOneFinds.
     StructureSearchSummary found;
-    try {
-      // Model C first tries to meet the momentum bound: u1 = -sign(p1) throughout, u2 with one
-      // or two switches. When it does, no other structure can be faster (most of model C's
-      // stops, in the tests); otherwise every structure is searched.
-      if (v.model == Model::C && std::abs(core::ShoulderAngularMomentum(v.mass, x0)) > 0.0) {
-        StructureSearchOptions at_bound = search;
-        at_bound.max_refinements = 0;
-        const int sign1 = core::ShoulderAngularMomentum(v.mass, x0) > 0.0 ? -1 : +1;
-        for (int sign2 : {-1, +1}) {
-          for (int n2 : {1, 2}) {
-            BangBangStructure b;
-            b.u1 = {sign1, 0};
-            b.u2 = {sign2, n2};
-            at_bound.structures.push_back(b);
-          }
-        }
-        found = SearchStopStructures(v, x0, at_bound);
-        const bool meets = found.found && found.best.final_time <= MomentumLowerBound(v, x0) * (1.0 + kBoundMatch);
-        if (!meets) {
-          const int integrations = found.integrations, solves = found.solves;
-          if (options.max_solve_time_ms > 0.0) {
-            search.max_solve_time_ms = std::max(options.max_solve_time_ms - Milliseconds(start), 1e-3);
-          }
-          found = SearchStopStructures(v, x0, search);
-          found.integrations += integrations;
-          found.solves += solves;
-        }
-      } else {
-        found = SearchStopStructures(v, x0, search);
+    int integrations = 0, solves = 0;
+    auto stage = [&](StructureSearchOptions search) {
+      search.solver.integration_tolerance = options.integration_tolerance;
+      search.sign_violation_tolerance = std::min(search.sign_violation_tolerance, options.switching_sign_tolerance);
+      if (options.max_solve_time_ms > 0.0) {
+        search.max_solve_time_ms = std::max(options.max_solve_time_ms - Milliseconds(start), 1e-3);
       }
+      found = SearchStopStructures(v, x0, search);
+      integrations += found.integrations;
+      solves += found.solves;
+      timed_out = timed_out || found.timed_out;
+    };
+    auto structures = [](std::initializer_list<int> u1_counts, std::initializer_list<int> u2_counts,
+                         std::initializer_list<int> u1_signs) {
+      std::vector<BangBangStructure> out;
+      for (int sign1 : u1_signs) {
+        for (int sign2 : {-1, +1}) {
+          for (int n1 : u1_counts) {
+            for (int n2 : u2_counts) {
+              if (n1 == 0 && n2 == 0) continue;
+              BangBangStructure b;
+              b.u1 = {sign1, n1};
+              b.u2 = {sign2, n2};
+              out.push_back(b);
+            }
+          }
+        }
+      }
+      return out;
+    };
+    try {
+      const double p1 = core::ShoulderAngularMomentum(v.mass, x0);
+      bool done = false;
+      if (v.model == Model::C && p1 != 0.0) {
+        StructureSearchOptions at_bound;
+        at_bound.structures = structures({0}, {1, 2}, {p1 > 0.0 ? -1 : +1});
+        at_bound.starts_per_structure = 3;
+        at_bound.max_refinements = 0;
+        stage(at_bound);
+        done = found.found && found.best.final_time <= MomentumLowerBound(v, x0) * (1.0 + kBoundMatch);
+      }
+      if (!done && !timed_out) {
+        StructureSearchOptions simple;
+        simple.structures = structures({0, 1}, {0, 1}, {-1, +1});
+        stage(simple);
+        done = found.found && found.best.sign_check.computed &&
+               found.best.sign_check.violation <= options.switching_sign_tolerance;
+      }
+      if (!done && !timed_out) {
+        StructureSearchOptions every;
+        every.starts_per_structure = 3;
+        stage(every);
+      }
+      found.integrations = integrations;
+      found.solves = solves;
     } catch (const std::exception& e) {
       return finish(PlanStatus::kNotConverged, std::string("stop: structure search failed: ") + e.what());
     }
     out.integrations += found.integrations;
     out.iterations += found.solves;
     out.candidates_compared = static_cast<int>(found.candidates.size());
-    timed_out = found.timed_out;
     if (!found.found) {
       return finish(timed_out ? PlanStatus::kTimeLimit : PlanStatus::kNotConverged,
                     timed_out ? "stop: time budget spent before any structure converged"

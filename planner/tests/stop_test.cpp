@@ -136,6 +136,30 @@ TEST(Stop, RandomMovingStatesOfRandomVehiclesStopAtRestNoFasterThanTheMomentumBo
   RecordProperty("singular_arc", singular);
 }
 
+// The planner's staged search (stop.hpp) stops early when an answer is proven enough; the
+// exhaustive search (every structure of DefaultStructures(kStop), 3 starts) is never faster.
+TEST(Stop, TheStagedSearchFindsWhatTheExhaustiveOneFinds) {
+  std::mt19937 rng(4242);
+  std::uniform_real_distribution<double> rate(-2.5, 2.5), angle(-3.1, 3.1);
+  for (Model model : {Model::C, Model::D}) {
+    for (int i = 0; i < 4; ++i) {
+      const core::Vehicle v = i < 2 ? core::Vehicle{model} : RandomVehicle(model, rng);
+      const State x0(angle(rng), rate(rng), angle(rng), rate(rng));
+      PlanningProblem p = Stop(model, x0);
+      p.vehicle = v;
+      const PlanSummary s = Solve(p);
+      ASSERT_TRUE(s.IsFlyable()) << ModelName(model) << " case " << i << ": " << s.message;
+      StructureSearchOptions every;
+      every.starts_per_structure = 3;
+      const StructureSearchSummary exhaustive = SearchStopStructures(v, x0, every);
+      ASSERT_TRUE(exhaustive.found);
+      EXPECT_LE(s.final_time, exhaustive.best.final_time * (1.0 + 1e-9))
+          << ModelName(model) << " case " << i << " x0 " << x0.transpose() << ": staged " << s.BriefReport()
+          << "\nexhaustive " << exhaustive.best.BriefReport();
+    }
+  }
+}
+
 // A budget too small for the search: time_limit, never a plan called optimal.
 TEST(Stop, ABudgetTooSmallGivesTimeLimit) {
   PlannerOptions o;

@@ -1,7 +1,7 @@
 # End-to-end tests of issue 4: the three processes on their own DDS domain, driven by an
 # in-test client. Each executable is one CTest (label integration) with its own timeout.
 include(RetargetTesting)
-foreach(scenario nominal mismatch bad_requests bad_samples fleet_file faults)
+foreach(scenario nominal mismatch bad_requests bad_samples fleet_file faults stop)
   retarget_add_integration_test(e2e.${scenario}
     SOURCES ${scenario}_test.cpp
     LINK retarget_dds

@@ -17,6 +17,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -132,6 +133,21 @@ class System {
     r.target_angle_rad(psi_deg * kPi / 180.0);
     r.target_distance(distance);
     r.initial_state(from_current ? msg::InitialState::FROM_CURRENT : msg::InitialState::FROM_REST);
+    EXPECT_TRUE(requests_->Write(r));
+    return request_id;
+  }
+
+  /// Sends a stop (`retarget stop`: brake to rest from the current state); returns its id.
+  std::uint64_t SendStop(const std::string& vehicle) {
+    const std::uint64_t request_id = next_id_++;
+    msg::RetargetRequest r;
+    r.vehicle_id(vehicle);
+    r.request_id(request_id);
+    r.stamp_s(dds::WallClockSeconds());
+    r.target_angle_rad(0.0);
+    r.target_distance(std::numeric_limits<double>::infinity());
+    r.initial_state(msg::InitialState::FROM_CURRENT);
+    r.manoeuvre(msg::Manoeuvre::MANOEUVRE_STOP);
     EXPECT_TRUE(requests_->Write(r));
     return request_id;
   }

@@ -91,6 +91,18 @@ int main(int argc, char** argv) {
     r.vehicle(Identified());
     Write("request", "identified", r);
   }
+  {
+    // `retarget stop`: no target (the CLI sends a direction of 0).
+    msg::RetargetRequest r;
+    r.vehicle_id("sc-d");
+    r.request_id(200);
+    r.stamp_s(1.7e9);
+    r.target_angle_rad(0.0);
+    r.target_distance(std::numeric_limits<double>::infinity());
+    r.initial_state(msg::InitialState::FROM_CURRENT);
+    r.manoeuvre(msg::Manoeuvre::MANOEUVRE_STOP);
+    Write("request", "stop", r);
+  }
 
   {
     msg::TorqueSchedule s;
@@ -116,6 +128,30 @@ int main(int argc, char** argv) {
     s.segments(many);
     dds::SetReason(s, std::string(3000, 'r'));
     Write("schedule", "at-bounds", s);
+  }
+  {
+    // A stop: the one-switch brake of model D, and a stop of a vehicle at rest (no segments).
+    msg::TorqueSchedule s;
+    s.vehicle_id("sc-d");
+    s.request_id(200);
+    s.admission_seq(4);
+    s.optimal(true);
+    s.status(msg::PlanStatus::PLAN_OPTIMAL);
+    s.reason("stop: rates to zero in minimum time");
+    s.model(msg::Model::MODEL_D);
+    s.manoeuvre(msg::Manoeuvre::MANOEUVRE_STOP);
+    s.target_angle_rad(0.0);
+    s.target_distance(std::numeric_limits<double>::infinity());
+    s.plan_start_sim_time(9.3);
+    s.initial_state({-0.39, 0.24, 1.9, 2.8});
+    s.final_time(0.545);
+    s.segments({Segment(0, 0.3, -1, -1), Segment(0.3, 0.545, 1, -1)});
+    s.u1_switch_times(std::vector<double>{0.3});
+    Write("schedule", "stop", s);
+    s.final_time(0.0);
+    s.segments({});
+    s.u1_switch_times(std::vector<double>{});
+    Write("schedule", "stop-at-rest", s);
   }
 
   {

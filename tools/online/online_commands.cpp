@@ -2,6 +2,7 @@
 
 namespace retarget::tools {
 void AddRequestCommand(CLI::App& app, int& exit_code);
+void AddStopCommand(CLI::App& app, int& exit_code);
 void AddEchoCommand(CLI::App& app, int& exit_code);
 void AddRecordCommand(CLI::App& app, int& exit_code);
 void AddUpCommand(CLI::App& app, int& exit_code);
@@ -11,6 +12,7 @@ void AddPlotCommand(CLI::App& app, int& exit_code);
 void AddOnlineCommands(CLI::App& app, int& exit_code) {
   retarget::tools::AddUpCommand(app, exit_code);
   retarget::tools::AddRequestCommand(app, exit_code);
+  retarget::tools::AddStopCommand(app, exit_code);
   retarget::tools::AddEchoCommand(app, exit_code);
   retarget::tools::AddRecordCommand(app, exit_code);
   retarget::tools::AddPlotCommand(app, exit_code);

@@ -57,10 +57,19 @@ msg::RetargetRequest MakeRequest(const RequestArgs& args, const std::string& veh
   request.vehicle_id(vehicle);
   request.request_id(request_id);
   request.stamp_s(dds::WallClockSeconds());
+  request.replaces_request_id(0);
+  if (args.stop) {
+    // No target: sent as a direction of 0 (valid, ignored). From the current state: a stop
+    // of a vehicle at rest is planned too (t_f = 0) and completes at once.
+    request.manoeuvre(msg::Manoeuvre::MANOEUVRE_STOP);
+    request.target_angle_rad(0.0);
+    request.target_distance(std::numeric_limits<double>::infinity());
+    request.initial_state(msg::InitialState::FROM_CURRENT);
+    return request;
+  }
   request.target_angle_rad(args.psi_deg * kPi / 180.0);
   request.target_distance(args.distance);
   request.initial_state(args.from_current ? msg::InitialState::FROM_CURRENT : msg::InitialState::FROM_REST);
-  request.replaces_request_id(0);
   return request;
 }
 
@@ -89,7 +98,10 @@ int RunRequest(const RequestArgs& args) {
     std::cerr << "retarget request: DDS refused to publish the request\n";
     return kExitEnvironment;
   }
-  if (!args.json) {
+  if (!args.json && args.stop) {
+    std::fprintf(stderr, "request %llu sent to %s: stop (brake to rest)\n", static_cast<unsigned long long>(request_id),
+                 args.vehicle.c_str());
+  } else if (!args.json) {
     std::fprintf(stderr, "request %llu sent to %s: Psi = %g deg, R = %g\n",
                  static_cast<unsigned long long>(request_id), args.vehicle.c_str(), args.psi_deg, args.distance);
   }
@@ -135,6 +147,7 @@ int RunRequest(const RequestArgs& args) {
     nlohmann::json j;
     j["vehicle"] = args.vehicle;
     j["request_id"] = request_id;
+    j["manoeuvre"] = args.stop ? "stop" : "point";
     j["state"] = state;
     j["reason"] = reason;
     j["tf_planned"] = tf_planned;
@@ -150,8 +163,13 @@ int RunRequest(const RequestArgs& args) {
     }
     std::cout << j.dump() << std::endl;
   } else if (args.wait) {
-    std::printf("\nRetarget of %s to Psi = %g deg (R = %g), request %llu\n", args.vehicle.c_str(), args.psi_deg,
-                args.distance, static_cast<unsigned long long>(request_id));
+    if (args.stop) {
+      std::printf("\nStop of %s (brake to rest), request %llu\n", args.vehicle.c_str(),
+                  static_cast<unsigned long long>(request_id));
+    } else {
+      std::printf("\nRetarget of %s to Psi = %g deg (R = %g), request %llu\n", args.vehicle.c_str(), args.psi_deg,
+                  args.distance, static_cast<unsigned long long>(request_id));
+    }
     std::printf("  outcome            %s: %s\n", state.c_str(), reason.c_str());
     if (schedule) {
       std::printf("  planned t_f        %.9f (model %s, solved in %.2f ms, residual %.1e)\n", schedule->final_time(),
@@ -166,7 +184,7 @@ int RunRequest(const RequestArgs& args) {
     }
     if (state == "completed") {
       std::printf("  time executed      %.9f\n", executed);
-      std::printf("  pointing error     %.3e rad\n", error);
+      if (!args.stop) std::printf("  pointing error     %.3e rad\n", error);
       std::printf("  re-plans           %u\n", last->replan_count());
     }
     if (last && last->identified_vehicle().identified()) {
@@ -220,6 +238,34 @@ void AddRequestCommand(CLI::App& app, int& exit_code) {
   cmd->callback([args, &exit_code] {
     if (!args->all && args->vehicles.empty()) throw CLI::RequiredError("--vehicle or --all");
     if (!args->all && args->vehicles.size() == 1) {  // one vehicle: the report of old
+      args->vehicle = args->vehicles.front();
+      exit_code = RunRequest(*args);
+      return;
+    }
+    exit_code = RunFleetRequest(*args);
+  });
+}
+
+void AddStopCommand(CLI::App& app, int& exit_code) {
+  auto args = std::make_shared<RequestArgs>();
+  args->stop = true;
+  CLI::App* cmd = app.add_subcommand(
+      "stop", "brake a vehicle to rest in minimum time (angles free), preempting what it is doing");
+  args->bus.AddTo(cmd);
+  cmd->add_option("--vehicle", args->vehicles, "vehicle id, e.g. sc-c; or a comma-separated list")
+      ->delimiter(',')
+      ->required()
+      ->check(VehicleIdValidator());
+  cmd->add_option("--request-id", args->request_id, "request id (default: from the clock; unique per vehicle)");
+  cmd->add_flag("--wait", args->wait, "follow the stop to the end and print a report; exit 0 only on completed");
+  cmd->add_flag("--json", args->json, "print one JSON object on stdout (several vehicles: one per vehicle, then a summary)");
+  cmd->add_option("--timeout", args->timeout_s, "seconds to wait for the outcome")->check(CLI::PositiveNumber);
+  cmd->add_option("--discovery-timeout", args->discovery_timeout_s,
+                  "seconds to wait for a planner on the domain (exit 3 if none)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->callback([args, &exit_code] {
+    if (args->vehicles.size() == 1) {
       args->vehicle = args->vehicles.front();
       exit_code = RunRequest(*args);
       return;

@@ -26,6 +26,7 @@ struct RequestArgs {
   double psi_deg = std::numeric_limits<double>::quiet_NaN();
   double distance = 100.0;
   bool from_current = false;
+  bool stop = false;                  ///< `retarget stop`: brake to rest from the current state
   std::uint64_t request_id = 0;
   bool wait = false;
   bool json = false;

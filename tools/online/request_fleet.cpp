@@ -38,6 +38,14 @@
 namespace retarget::tools {
 namespace {
 
+// What the requests ask, for the report lines.
+std::string Goal(const RequestArgs& args) {
+  if (args.stop) return "brake to rest";
+  char text[96];
+  std::snprintf(text, sizeof text, "Psi = %g deg, R = %g", args.psi_deg, args.distance);
+  return text;
+}
+
 using Clock = std::chrono::steady_clock;
 
 /// One vehicle's request as this process saw it.
@@ -280,9 +288,9 @@ int RunFleetRequest(const RequestArgs& args) {
   }
   const Clock::time_point last_send = Clock::now();
   if (!args.json) {
-    std::fprintf(stderr, "requests %llu sent to %zu vehicles in %.3f s: Psi = %g deg, R = %g\n",
+    std::fprintf(stderr, "requests %llu sent to %zu vehicles in %.3f s: %s\n",
                  static_cast<unsigned long long>(request_id), requests.size() - refused, Seconds(last_send - first_send),
-                 args.psi_deg, args.distance);
+                 Goal(args).c_str());
   }
 
   const auto deadline = last_send + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(args.timeout_s));
@@ -340,8 +348,8 @@ int RunFleetRequest(const RequestArgs& args) {
   } else {
     std::string states;
     for (const auto& [state, count] : by_state) states += (states.empty() ? "" : ", ") + state + " " + std::to_string(count);
-    std::printf("\nRetarget of %d vehicles to Psi = %g deg (R = %g), request %llu\n", total, args.psi_deg, args.distance,
-                static_cast<unsigned long long>(request_id));
+    std::printf("\n%s of %d vehicles (%s), request %llu\n", args.stop ? "Stop" : "Retarget", total,
+                Goal(args).c_str(), static_cast<unsigned long long>(request_id));
     if (args.wait) {
       std::printf("  completed                  %d/%d (%s)\n", completed, total, states.c_str());
     } else {

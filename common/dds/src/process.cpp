@@ -127,6 +127,11 @@ constexpr std::array<std::pair<msg::InitialState, std::string_view>, 2> kInitial
     {msg::InitialState::FROM_CURRENT, "from_current"},
 }};
 
+constexpr std::array<std::pair<msg::Manoeuvre, std::string_view>, 2> kManoeuvreNames{{
+    {msg::Manoeuvre::MANOEUVRE_POINT, "point"},
+    {msg::Manoeuvre::MANOEUVRE_STOP, "stop"},
+}};
+
 constexpr std::array<std::pair<msg::Model, std::string_view>, 4> kModelNames{{
     {msg::Model::MODEL_A, "A"},
     {msg::Model::MODEL_B, "B"},
@@ -170,6 +175,7 @@ std::string_view NameIn(const std::array<std::pair<Enum, std::string_view>, N>& 
 }  // namespace
 
 std::string_view ToString(msg::Model model) { return NameIn(kModelNames, model); }
+std::string_view ToString(msg::Manoeuvre manoeuvre) { return NameIn(kManoeuvreNames, manoeuvre); }
 std::string_view ToString(msg::PlanStatus status) { return NameIn(kPlanStatusNames, status); }
 std::string_view ToString(msg::CommandRefusal refusal) { return NameIn(kRefusalNames, refusal); }
 

@@ -130,6 +130,32 @@ TEST(Bounds, AnIdentifiedVehicleMustBeOneThePlannerCanFly) {
   EXPECT_EQ(SampleProblem(st), "identified_vehicle: relative_std is negative");
 }
 
+// A stop (`retarget stop`) has no target: none is checked; a pointing's still is.
+TEST(Bounds, AStopRequestAndScheduleCarryNoTarget) {
+  msg::RetargetRequest r;
+  r.vehicle_id("sc-d");
+  r.target_angle_rad(kNaN);
+  r.manoeuvre(msg::Manoeuvre::MANOEUVRE_STOP);
+  EXPECT_EQ(SampleProblem(r), "");
+  r.manoeuvre(msg::Manoeuvre::MANOEUVRE_POINT);
+  EXPECT_TRUE(Contains(SampleProblem(r), "not finite")) << SampleProblem(r);
+  r.manoeuvre(static_cast<msg::Manoeuvre>(2));
+  EXPECT_EQ(SampleProblem(r), "manoeuvre 2 is not a value of the enum");
+
+  // A stop of a vehicle already at rest: optimal, t_f = 0, no segments.
+  msg::TorqueSchedule s = OptimalSchedule();
+  s.segments({});
+  s.final_time(0.0);
+  EXPECT_EQ(SampleProblem(s), "an optimal schedule has no segments");
+  s.manoeuvre(msg::Manoeuvre::MANOEUVRE_STOP);
+  EXPECT_EQ(SampleProblem(s), "");
+  s.final_time(0.5);  // a stop that takes time needs its torques
+  EXPECT_EQ(SampleProblem(s), "an optimal schedule has no segments");
+  s.manoeuvre(static_cast<msg::Manoeuvre>(5));
+  EXPECT_EQ(SampleProblem(s), "manoeuvre 5 is not a value of the enum");
+  EXPECT_EQ(ToString(msg::Manoeuvre::MANOEUVRE_STOP), "stop");
+}
+
 TEST(Bounds, CommandAndScheduleProblems) {
   msg::TorqueCommand c;
   c.vehicle_id("sc-c");

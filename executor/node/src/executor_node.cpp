@@ -41,6 +41,8 @@ executor::Schedule FromMessage(const msg::TorqueSchedule& m) {
   s.plan_start_sim_time = m.plan_start_sim_time();
   s.final_time = m.final_time();
   s.segments = dds::SegmentsOf(m);
+  s.manoeuvre = dds::FromMessage(m.manoeuvre()).value_or(core::Manoeuvre::kPoint);  // checked on receipt
+  s.singular_arc = m.status() == msg::PlanStatus::PLAN_SINGULAR_ARC;
   return s;
 }
 
@@ -104,6 +106,7 @@ void ExecutorNode::Publish(executor::Outputs outputs) {
     m.initial_state(msg::InitialState::FROM_CURRENT);
     m.replaces_request_id(r.replaces_request_id);
     m.planning_lead_time(r.planning_lead_time);
+    m.manoeuvre(dds::ToMessage(r.manoeuvre));
     if (r.vehicle) m.vehicle(ToMessage(*r.vehicle));
     replans_.Write(m);
   }

@@ -26,6 +26,7 @@ Request FromMessage(const msg::RetargetRequest& m) {
   r.replaces_request_id = m.replaces_request_id();
   r.planning_lead_time = m.planning_lead_time();
   r.stamp_s = m.stamp_s();
+  r.manoeuvre = dds::FromMessage(m.manoeuvre()).value_or(core::Manoeuvre::kPoint);  // checked on receipt
   if (m.vehicle().identified()) {
     const auto& in = m.vehicle().inertias();
     r.vehicle = Request::Parameters{{in[0], in[1], in[2], in[3]}, m.vehicle().torque_limits()[0],
@@ -192,6 +193,7 @@ void PlannerNode::Publish(const std::vector<Publication>& publications) {
       m.boundary_residual(p.boundary_residual);
       m.hamiltonian_max_abs(p.hamiltonian_max_abs);
       m.solve_time_ms(p.solve_time_ms);
+      m.manoeuvre(dds::ToMessage(p.manoeuvre));
       schedules_.Write(m);
     }
     if (!pub.with_status) continue;

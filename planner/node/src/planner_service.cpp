@@ -75,18 +75,25 @@ PlannerService::PlannerService(config::Fleet fleet, planner::PlannerOptions plan
 //   X vehicle id                                    ended by another planner (several planners);
 //                                                   remembered, never published by this one
 
+// The admission line of a record; the manoeuvre is its last field (absent in journals written
+// before stops existed: read as a pointing).
+std::string PlannerService::AdmissionLine(const Record& r) {
+  const Request& q = r.request;
+  return journal::Fields("A")
+      .Add(q.vehicle_id)
+      .Add(q.request_id)
+      .Add(r.seq)
+      .Add(q.target_angle_rad)
+      .Add(q.target_distance)
+      .Add(q.from_current_state)
+      .Add(q.replaces_request_id)
+      .Add(q.manoeuvre == core::Manoeuvre::kStop)
+      .str();
+}
+
 void PlannerService::JournalRecord(const Record& r) {
   if (!journal_) return;
-  const Request& q = r.request;
-  journal_->Append(journal::Fields("A")
-                       .Add(q.vehicle_id)
-                       .Add(q.request_id)
-                       .Add(r.seq)
-                       .Add(q.target_angle_rad)
-                       .Add(q.target_distance)
-                       .Add(q.from_current_state)
-                       .Add(q.replaces_request_id)
-                       .str());
+  journal_->Append(AdmissionLine(r));
   ++journal_appends_;
   dirty_ = true;
 }
@@ -136,16 +143,7 @@ void PlannerService::CompactIfNeeded() {
     snapshot.push_back(journal::Fields("S").Add(vehicle).Add(q.latest_seq).Add(q.latest_request_id).str());
     for (const std::uint64_t id : q.order) {
       const Record& r = records_.at({vehicle, id});
-      const Request& x = r.request;
-      snapshot.push_back(journal::Fields("A")
-                             .Add(x.vehicle_id)
-                             .Add(x.request_id)
-                             .Add(r.seq)
-                             .Add(x.target_angle_rad)
-                             .Add(x.target_distance)
-                             .Add(x.from_current_state)
-                             .Add(x.replaces_request_id)
-                             .str());
+      snapshot.push_back(AdmissionLine(r));
       if (r.phase == Phase::kHandedOver) {
         snapshot.push_back(journal::Fields("P").Add(vehicle).Add(id).Add(r.planned_time).str());
         if (r.acknowledged) snapshot.push_back(journal::Fields("K").Add(vehicle).Add(id).str());
@@ -195,6 +193,7 @@ std::vector<Publication> PlannerService::Recover() {
         r.request.target_distance = j.Number(5);
         r.request.from_current_state = j.Flag(6);
         r.request.replaces_request_id = j.Unsigned(7);
+        if (j.size() > 8 && j.Flag(8)) r.request.manoeuvre = core::Manoeuvre::kStop;
         if (records_.count(key) == 0) Remember(q, key.second);
         records_[key] = r;
         if (r.request.replaces_request_id == 0 && r.seq >= q.latest_seq) {
@@ -298,7 +297,9 @@ void PlannerService::ObserveExecutorStatus(const std::string& vehicle_id, std::u
 
 bool PlannerService::SameContent(const Request& a, const Request& b) {
   auto same = [](double x, double y) { return x == y || (std::isnan(x) && std::isnan(y)); };
-  return same(a.target_angle_rad, b.target_angle_rad) && same(a.target_distance, b.target_distance) &&
+  if (a.manoeuvre != b.manoeuvre) return false;
+  const bool stop = a.manoeuvre == core::Manoeuvre::kStop;  // its target is ignored
+  return (stop || (same(a.target_angle_rad, b.target_angle_rad) && same(a.target_distance, b.target_distance))) &&
          a.from_current_state == b.from_current_state && a.replaces_request_id == b.replaces_request_id;
 }
 
@@ -354,10 +355,12 @@ std::optional<Publication> PlannerService::AdmitOne(const Request& request) {
     return Status(request, 0, State::kRejected,
                   "request ids with the top bit set are reserved for the executor's re-plans");
   }
-  try {
-    core::Target{request.target_angle_rad, request.target_distance}.Validate();
-  } catch (const std::invalid_argument& e) {
-    return Status(request, 0, State::kRejected, e.what());
+  if (request.manoeuvre != core::Manoeuvre::kStop) {
+    try {
+      core::Target{request.target_angle_rad, request.target_distance}.Validate();
+    } catch (const std::invalid_argument& e) {
+      return Status(request, 0, State::kRejected, e.what());
+    }
   }
   VehicleQueue& q = queues_[request.vehicle_id];
   Record r;
@@ -399,8 +402,12 @@ std::optional<Publication> PlannerService::AdmitOne(const Request& request) {
   Queue(q, stored, closed);
   std::ostringstream what;
   what.precision(6);
-  what << "planning Psi = " << request.target_angle_rad * 180.0 / M_PI << " deg, R = " << request.target_distance
-       << ", from " << (request.from_current_state ? "the current state" : "rest");
+  if (request.manoeuvre == core::Manoeuvre::kStop) {
+    what << "planning a stop (brake to rest, angles free)";
+  } else {
+    what << "planning Psi = " << request.target_angle_rad * 180.0 / M_PI << " deg, R = " << request.target_distance;
+  }
+  what << ", from " << (request.from_current_state ? "the current state" : "rest");
   if (replan) what << " (re-plan of request " << request.replaces_request_id << ")";
   if (request.vehicle) {
     const Request::Parameters& v = *request.vehicle;
@@ -513,6 +520,7 @@ Answer PlannerService::Solve(const Job& job) {
     }
   }
   problem.target = core::Target{request.target_angle_rad, request.target_distance};
+  problem.manoeuvre = request.manoeuvre;
   if (request.from_current_state) {
     if (!seen.sim_time) {
       return reject("no telemetry from " + request.vehicle_id +
@@ -537,9 +545,10 @@ Answer PlannerService::Solve(const Job& job) {
   if (summary->status == planner::PlanStatus::kInvalidProblem) {
     answer.kind = Answer::Kind::kRejected;
     answer.reason = summary->message;
-  } else if (summary->IsOptimal()) {
+  } else if (summary->IsFlyable()) {
     answer.kind = Answer::Kind::kPlanned;
     answer.reason = summary->BriefReport();
+    if (!summary->IsOptimal()) answer.reason += " (" + summary->message + ")";
   } else {
     answer.kind = Answer::Kind::kPlanFailed;
     std::ostringstream from;

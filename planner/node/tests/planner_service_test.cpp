@@ -146,6 +146,30 @@ TEST_F(PlannerServiceTest, FromCurrentPredictsTheStateALeadTimeAheadUnderTheLast
   EXPECT_NEAR(a.initial_state(0), 1.0 + 0.2 * lead + 0.25 * 0.01 + 0.05 * (lead - 0.1), 1e-12);
 }
 
+// A stop (`retarget stop`) has no target: a NaN one is not a reason to refuse it. The planner
+// brakes the predicted state to rest: model A coasting at rate 0.5 with inertia 2 takes 1.
+TEST_F(PlannerServiceTest, AStopIsPlannedFromTheCurrentStateWhateverItsTarget) {
+  service.ObserveTelemetry("sc-a", 2.0, core::State(1.0, 0.5, 0.0, 0.0));
+  Request r = Make("sc-a", 4, std::nan(""));
+  r.from_current_state = true;
+  r.manoeuvre = core::Manoeuvre::kStop;
+  const std::vector<Publication> admitted = AdmitOne(service, r);
+  const Publication& ack = About(admitted, 4);
+  EXPECT_EQ(ack.state, State::kReceived) << ack.reason;
+  EXPECT_NE(ack.reason.find("planning a stop"), std::string::npos) << ack.reason;
+  const std::optional<Job> job = service.TakeJob();
+  ASSERT_TRUE(job);
+  const Answer a = service.Solve(*job);
+  ASSERT_EQ(a.kind, Answer::Kind::kPlanned) << a.reason;
+  EXPECT_EQ(a.summary->manoeuvre, core::Manoeuvre::kStop);
+  EXPECT_NEAR(a.summary->final_time, 2.0 * 0.5, 1e-12);
+  // The same id again for a pointing is another request: refused.
+  Request point = Make("sc-a", 4, 1.0);
+  point.from_current_state = true;
+  const std::vector<Publication> again = AdmitOne(service, point);
+  EXPECT_EQ(About(again, 4).state, State::kRejected);
+}
+
 // Issue 7's ordering bug: with the requests of one vehicle solved one at a time and only the
 // newest solved, no schedule of an older request is ever published after a newer admission.
 TEST_F(PlannerServiceTest, NewestRequestOfAVehicleWinsWhateverTheSolveOrder) {
@@ -236,6 +260,28 @@ TEST(PlannerServiceJournal, AcknowledgedRequestsSurviveACrashAndAreSolvedOnce) {
   // Admission order continues above what was journaled.
   EXPECT_EQ(AdmitOne(after, Make("sc-b", 11, 1.0)).at(0).admission_seq, 5u);
   EXPECT_EQ(schedules, 1u);
+}
+
+// A stop admitted before a crash is recovered as a stop (the journal's manoeuvre field).
+TEST(PlannerServiceJournal, AStopIsRecoveredAsAStop) {
+  journal::MemoryJournal journal;
+  {
+    PlannerService before(PaperFleet(), planner::PlannerOptions(), ServiceOptions(), &journal);
+    before.Recover();
+    before.ObserveTelemetry("sc-a", 1.0, core::State(0.0, -0.25, 0.0, 0.0));
+    Request r = Make("sc-a", 3, std::nan(""));
+    r.from_current_state = true;
+    r.manoeuvre = core::Manoeuvre::kStop;
+    AdmitOne(before, r);
+    journal.Crash();
+  }
+  PlannerService after(PaperFleet(), planner::PlannerOptions(), ServiceOptions(), &journal);
+  after.Recover();
+  after.ObserveTelemetry("sc-a", 1.5, core::State(0.0, -0.25, 0.0, 0.0));
+  const auto out = SolveAll(after);
+  ASSERT_EQ(About(out, 3).state, State::kPlanned) << About(out, 3).reason;
+  ASSERT_TRUE(About(out, 3).schedule);
+  EXPECT_EQ(About(out, 3).schedule->summary->manoeuvre, core::Manoeuvre::kStop);
 }
 
 }  // namespace

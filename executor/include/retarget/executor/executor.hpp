@@ -48,6 +48,14 @@ struct Schedule {
   double plan_start_sim_time = -1.0;   ///< sim time of plan time 0; < 0: start when convenient
   double final_time = 0.0;             ///< t_f, time unit
   std::vector<core::TorqueSegment> segments;  ///< plan time, contiguous from 0 to t_f
+  /// kStop: the schedule brings the vehicle to rest, angles free (no target; completion asks
+  /// rest only). A stop already at rest has t_f = 0 and no segments: a hold is sent.
+  core::Manoeuvre manoeuvre = core::Manoeuvre::kPoint;
+  bool singular_arc = false;           ///< the planner's status was singular_arc
+
+  /// To be flown: optimal, or a stop the planner could not prove minimal (singular arc) that
+  /// still brings the vehicle to rest (planner::PlanSummary::IsFlyable).
+  bool Flyable() const { return optimal || (manoeuvre == core::Manoeuvre::kStop && singular_arc); }
 };
 
 /// One telemetry sample.
@@ -92,6 +100,7 @@ struct ReplanRequest {
   std::uint64_t request_id = 0;           ///< fresh id, see Executor::IsReplanId
   std::uint64_t replaces_request_id = 0;  ///< the operator request it serves
   core::Target target;
+  core::Manoeuvre manoeuvre = core::Manoeuvre::kPoint;  ///< the operator request's
   /// Simulation time from the latest telemetry to the plan's start that the executor asks of
   /// the planner: its measured re-plan latency (LeadEstimator), at least replan_lead_time.
   double planning_lead_time = 0.0;
@@ -297,6 +306,7 @@ class Executor {
     std::uint64_t request_id = 0;        // operator request served
     std::uint64_t seq = 0;               // its admission sequence
     core::Target target;
+    core::Manoeuvre manoeuvre = core::Manoeuvre::kPoint;  // kStop: done at rest, angles free
     double planned_time = 0.0;           // t_f of the first plan
     double first_torque_time = -1.0;     // sim time the first command started
     std::uint64_t command_id = 0;        // latest command sent
@@ -408,6 +418,8 @@ class Executor {
   double DriftRateTolerance() const;
   double CompletionPointingTolerance() const;
   double CompletionRateTolerance() const;
+  // The pointing error at x of the execution's target; 0 for a stop (it has none).
+  static double PointingErrorOf(const Execution& e, const core::State& x);
   StatusUpdate MakeStatus(const std::string& vehicle_id, const Execution& e, RequestState state,
                           std::string reason) const;
   // Builds the command that executes `schedule` from `start_sim_time` and makes it the

@@ -290,6 +290,12 @@ struct PlanSummary {
   double solve_time_ms = 0.0;    ///< wall time of Solve
 
   bool IsOptimal() const { return status == PlanStatus::kOptimal; }
+  /// A plan to fly: optimal, or a stop that is not proven minimal because bang-bang chatters
+  /// towards a singular arc (kSingularArc) but whose schedule still brings the vehicle to rest
+  /// (a brake that is a little slow is better than none).
+  bool IsFlyable() const {
+    return IsOptimal() || (manoeuvre == core::Manoeuvre::kStop && status == PlanStatus::kSingularArc);
+  }
   /// One line: status, t_f, switch counts, residual, |H|, time.
   std::string BriefReport() const;
   /// Several lines: everything above plus switch times, costates, final state, residuals.

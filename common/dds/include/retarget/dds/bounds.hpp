@@ -264,6 +264,8 @@ inline std::string SampleProblem(const msg::RetargetRequest& r) {
            std::to_string(kMaxPlanningLeadTime) + "]";
   }
   if (auto p = detail::VehicleParametersProblem(r.vehicle(), "vehicle"); !p.empty()) return p;
+  if (auto p = detail::EnumProblem(r.manoeuvre(), "manoeuvre"); !p.empty()) return p;
+  if (r.manoeuvre() == msg::Manoeuvre::MANOEUVRE_STOP) return "";  // a stop has no target
   return detail::TargetProblem(r.target_angle_rad(), r.target_distance());
 }
 
@@ -271,6 +273,7 @@ inline std::string SampleProblem(const msg::TorqueSchedule& s) {
   if (auto p = detail::VehicleIdProblemOf(detail::TextOf(s.vehicle_id())); !p.empty()) return p;
   if (auto p = detail::EnumProblem(s.model(), "model"); !p.empty()) return p;
   if (auto p = detail::EnumProblem(s.status(), "status"); !p.empty()) return p;
+  if (auto p = detail::EnumProblem(s.manoeuvre(), "manoeuvre"); !p.empty()) return p;
   if (s.optimal() != (s.status() == msg::PlanStatus::PLAN_OPTIMAL)) {
     return std::string("optimal is ") + (s.optimal() ? "true" : "false") + " but status is " + std::string(ToString(s.status()));
   }
@@ -281,7 +284,12 @@ inline std::string SampleProblem(const msg::TorqueSchedule& s) {
   if (!detail::AllFinite(s.initial_state()) || !detail::AllFinite(s.predicted_final_state())) return "a state is not finite";
   if (!detail::Finite(s.final_time()) || s.final_time() < 0) return "final_time must be finite and >= 0";
   if (!detail::Finite(s.plan_start_sim_time())) return "plan_start_sim_time is not finite";
-  if (s.optimal() && s.segments().empty()) return "an optimal schedule has no segments";
+  const bool stop = s.manoeuvre() == msg::Manoeuvre::MANOEUVRE_STOP;
+  // A stop of a vehicle already at rest takes no time and no torque.
+  if (s.optimal() && s.segments().empty() && !(stop && s.final_time() == 0.0)) {
+    return "an optimal schedule has no segments";
+  }
+  if (stop) return "";  // a stop has no target
   return detail::TargetProblem(s.target_angle_rad(), s.target_distance());
 }
 

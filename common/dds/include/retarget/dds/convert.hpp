@@ -44,6 +44,21 @@ inline std::optional<core::Model> FromMessage(msg::Model model) {
   return std::nullopt;
 }
 
+/// A manoeuvre, core to message.
+inline msg::Manoeuvre ToMessage(core::Manoeuvre manoeuvre) {
+  return manoeuvre == core::Manoeuvre::kStop ? msg::Manoeuvre::MANOEUVRE_STOP : msg::Manoeuvre::MANOEUVRE_POINT;
+}
+
+/// A manoeuvre, message to core; nothing for a value outside the enum (SampleProblem refuses
+/// such a sample before it gets here).
+inline std::optional<core::Manoeuvre> FromMessage(msg::Manoeuvre manoeuvre) {
+  switch (manoeuvre) {
+    case msg::Manoeuvre::MANOEUVRE_POINT: return core::Manoeuvre::kPoint;
+    case msg::Manoeuvre::MANOEUVRE_STOP: return core::Manoeuvre::kStop;
+  }
+  return std::nullopt;
+}
+
 /// One torque segment, message to core.
 inline core::TorqueSegment FromMessage(const msg::TorqueSegment& m) {
   return core::TorqueSegment{m.start_time(), m.end_time(), m.u1(), m.u2()};

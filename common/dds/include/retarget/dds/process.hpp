@@ -84,6 +84,9 @@ std::optional<msg::InitialState> InitialStateFromString(std::string_view name);
 /// "A", "B", "C", "D"; "unknown" for a value outside the enum.
 std::string_view ToString(msg::Model model);
 
+/// "point", "stop"; "unknown" for a value outside the enum.
+std::string_view ToString(msg::Manoeuvre manoeuvre);
+
 /// The solver's status name as the planner prints it: "optimal", "invalid_problem",
 /// "not_converged", "conditions_violated", "singular_arc", "time_limit"; "unknown" otherwise.
 std::string_view ToString(msg::PlanStatus status);

@@ -34,6 +34,9 @@ struct Request {
   double target_angle_rad = 0.0;
   double target_distance = 100.0;
   bool from_current_state = false;   ///< else from rest at the current angles
+  /// kStop (`retarget stop`): brake to rest in minimum time, angles free; the target is
+  /// ignored (neither validated nor compared for duplicate ids).
+  core::Manoeuvre manoeuvre = core::Manoeuvre::kPoint;
   std::uint64_t replaces_request_id = 0;  ///< != 0: the executor's re-plan of that operator request
   /// From the current state: the lead the sender asks for (its measured latency), time unit;
   /// the plan starts max(this, ServiceOptions::planning_lead_time) after the latest telemetry.
@@ -248,6 +251,7 @@ class PlannerService {
   };
 
   static bool SameContent(const Request& a, const Request& b);
+  static std::string AdmissionLine(const Record& r);
   std::optional<Publication> AdmitOne(const Request& request);
   Publication Final(Record& record, lifecycle::State state, std::string reason, std::uint64_t superseded_by = 0);
   Publication Republish(const Record& record) const;

@@ -1,0 +1,99 @@
+// Brake to rest (`retarget stop`, issue 13): a stop request preempts a manoeuvre in flight,
+// the planner solves the minimum-time stop from the moving state, the executor flies it and
+// completes at rest.
+#include "system_fixture.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+namespace retarget::e2e {
+namespace {
+
+// The paper's vehicle, as config/vehicles.yaml gives every test vehicle.
+constexpr double kI2 = 0.25, kI3 = 1.0, kI4 = 0.375;
+
+// p1 = dT/dtheta1' at x (the shoulder's generalised momentum).
+double ShoulderMomentum(const std::array<double, 4>& x) {
+  const double c = std::cos(x[2]);
+  return (kI3 + kI2 + 2.0 * kI4 * c) * x[1] + (kI2 + kI4 * c) * x[3];
+}
+
+TEST(Stop, AStopBrakesAMovingVehicleToRestInThePlannedMinimumTime) {
+  System system(RETARGET_TEST_NAME);
+  for (const char* vehicle : {"sc-a", "sc-c", "sc-d"}) {
+    const std::uint64_t first = system.Send(vehicle, 150.0);
+    ASSERT_TRUE(system.WaitState(vehicle, first, msg::RetargetState::EXECUTING, std::chrono::seconds(20)))
+        << vehicle << "\n" << system.Describe();
+    const RequestHistory planned = system.History(vehicle, first);
+    ASSERT_TRUE(planned.schedule) << vehicle;
+    // Stop it 40 % of the way through its manoeuvre, at speed.
+    std::optional<msg::Telemetry> t;
+    double start = 0.0;
+    for (double after = 0.0; !(t && t->active_request_id() == first);) {
+      t = system.WaitTelemetry(vehicle, after, std::chrono::seconds(10));
+      ASSERT_TRUE(t) << vehicle << " no telemetry";
+      after = t->sim_time();
+      start = t->sim_time();
+    }
+    t = system.WaitTelemetry(vehicle, start + 0.4 * planned.schedule->final_time(), std::chrono::seconds(10));
+    ASSERT_TRUE(t);
+    ASSERT_GT(std::abs(t->state()[1]) + std::abs(t->state()[3]), 0.3) << vehicle << " not moving";
+    const std::uint64_t id = system.SendStop(vehicle);
+    const auto first_final = system.WaitFinal(vehicle, first);
+    ASSERT_TRUE(first_final) << vehicle;
+    EXPECT_EQ(first_final->state(), msg::RetargetState::ABORTED) << vehicle << ": " << Show(first_final);
+    EXPECT_EQ(first_final->reason().to_string(), "preempted by request " + std::to_string(id)) << vehicle;
+    const auto final_status = system.WaitFinal(vehicle, id);
+    const RequestHistory h = system.History(vehicle, id);
+    ASSERT_TRUE(final_status) << vehicle << "\n" << ShowHistory(h) << system.Describe();
+    ASSERT_EQ(final_status->state(), msg::RetargetState::COMPLETED) << vehicle << ": " << ShowHistory(h);
+    EXPECT_EQ(final_status->reason().to_string().rfind("stopped: at rest", 0), 0u) << Show(final_status);
+    ASSERT_TRUE(h.schedule) << vehicle;
+    EXPECT_EQ(h.schedule->manoeuvre(), msg::Manoeuvre::MANOEUVRE_STOP);
+    const double tf = h.schedule->final_time();
+    const std::array<double, 4> x0 = h.schedule->initial_state();
+    std::printf("%s: stop from x0 = [%.4f, %.4f, %.4f, %.4f]: schedule %s, planned t_f %.6f, achieved %.6f, "
+                "|p1| %.6f, re-plans %u, solved in %.1f ms\n",
+                vehicle, x0[0], x0[1], x0[2], x0[3], std::string(dds::ToString(h.schedule->status())).c_str(), tf,
+                final_status->achieved_time(), std::abs(ShoulderMomentum(x0)), final_status->replan_count(),
+                h.schedule->solve_time_ms());
+    EXPECT_EQ(final_status->replan_count(), 0u) << ShowHistory(h);
+    // Measured on telemetry (20 Hz): rest is seen within one period after t_f.
+    EXPECT_GT(final_status->achieved_time(), tf - 1e-9) << vehicle;
+    EXPECT_LE(final_status->achieved_time(), tf + 0.05 + 1e-9) << vehicle;
+    const std::string v = vehicle;
+    if (v == "sc-a") {
+      // Elbow locked: full shoulder torque against the rate, t_f = I |x2| / T1 (closed form).
+      EXPECT_NEAR(tf, (kI3 + kI2 + 2.0 * kI4 * std::cos(x0[2])) * std::abs(x0[1]), 1e-9);
+    } else {
+      // No stop is faster than the shoulder-momentum bound |p1| / (T1 + (1 - alpha) T2).
+      EXPECT_GE(tf, std::abs(ShoulderMomentum(x0)) / (v == "sc-c" ? 1.0 : 2.0) - 1e-9) << h.schedule->reason();
+    }
+    const auto rest = system.WaitTelemetry(vehicle, t->sim_time() + tf + 0.1, std::chrono::seconds(5));
+    ASSERT_TRUE(rest);
+    EXPECT_LT(std::abs(rest->state()[1]), 1e-6) << vehicle;
+    EXPECT_LT(std::abs(rest->state()[3]), 1e-6) << vehicle;
+  }
+}
+
+TEST(Stop, AStopOfAVehicleAtRestCompletesWithoutTorque) {
+  System system(RETARGET_TEST_NAME);
+  ASSERT_TRUE(system.WaitTelemetry("sc-b", 0.0, std::chrono::seconds(20))) << system.Describe();
+  const std::uint64_t id = system.SendStop("sc-b");
+  const auto final_status = system.WaitFinal("sc-b", id);
+  ASSERT_TRUE(final_status) << system.Describe();
+  EXPECT_EQ(final_status->state(), msg::RetargetState::COMPLETED) << ShowHistory(system.History("sc-b", id));
+  EXPECT_EQ(final_status->planned_time(), 0.0);
+  const RequestHistory h = system.History("sc-b", id);
+  ASSERT_TRUE(h.schedule);
+  EXPECT_TRUE(h.schedule->segments().empty());
+  // Then the vehicle takes a retarget as before.
+  const std::uint64_t next = system.Send("sc-b", 45.0);
+  const auto next_final = system.WaitFinal("sc-b", next);
+  ASSERT_TRUE(next_final);
+  EXPECT_EQ(next_final->state(), msg::RetargetState::COMPLETED) << Show(next_final);
+}
+
+}  // namespace
+}  // namespace retarget::e2e
