@@ -1037,6 +1037,7 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
   double estimate = std::numeric_limits<double>::infinity();
   std::optional<double> sto_best;  // fastest t_f of the structure search, once run
   std::string plausibility_note;
+  bool plausibility_cut_short = false;  // the check did not try every structure
   auto plausible = [&](double final_time) {
     if (!(P.vehicle.model == Model::C || P.vehicle.model == Model::D)) return true;
     if (!std::isfinite(estimate)) {
@@ -1048,13 +1049,23 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
     if (!(final_time > kSlowFactor * estimate)) return true;
     if (!sto_best) {
       sto_best = std::numeric_limits<double>::infinity();
+      // Under what is left of the solve's budget (issue 8's contract): a check cut short
+      // proves nothing, and the answer is then not returned as optimal (time_limit).
+      StructureSearchOptions check;
+      if (options.max_solve_time_ms > 0.0) {
+        check.max_solve_time_ms = std::max(options.max_solve_time_ms - deadline.ElapsedMs(), 1e-3);
+      }
       try {
-        const StructureSearchSummary sto = SearchSwitchingStructures(P.vehicle, P.initial_state, P.target);
+        const StructureSearchSummary sto = SearchSwitchingStructures(P.vehicle, P.initial_state, P.target, check);
         if (sto.found) sto_best = sto.best.final_time;
+        plausibility_cut_short = sto.timed_out;
       } catch (const std::exception& e) {
+        // Fails closed: an answer the check could not judge is not called optimal.
         plausibility_note = std::string("; switching-time check failed: ") + e.what();
+        plausibility_cut_short = true;
       }
     }
+    if (plausibility_cut_short && *sto_best >= final_time * (1.0 - 1e-6)) return false;
     return *sto_best >= final_time * (1.0 - 1e-6);
   };
 
@@ -1189,7 +1200,16 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
     // Warm and cold candidates were compared: warm only if a warm one won.
     summary.warm_started = static_cast<std::size_t>(best - candidates.data()) < warm_candidates;
   }
-  if (best && best->status == PlanStatus::kOptimal && !plausible(best->extremal.final_time)) {
+  if (best && best->status == PlanStatus::kOptimal && !plausible(best->extremal.final_time) &&
+      plausibility_cut_short && !(sto_best && *sto_best < best->extremal.final_time * (1.0 - 1e-6))) {
+    Verified* unchecked = const_cast<Verified*>(best);
+    unchecked->status = deadline.Expired() ? PlanStatus::kTimeLimit : PlanStatus::kConditionsViolated;
+    unchecked->message = "t_f " + Num(best->extremal.final_time, 6) + " is " + Num(best->extremal.final_time / estimate, 3) +
+                         " times the linearised estimate and its check by the switching-time optimisation " +
+                         (deadline.Expired() ? "ran out of the time budget of " + Num(options.max_solve_time_ms, 6) + " ms"
+                                             : std::string("could not finish")) +
+                         plausibility_note + ": not returned as optimal";
+  } else if (best && best->status == PlanStatus::kOptimal && !plausible(best->extremal.final_time)) {
     Verified* slow = const_cast<Verified*>(best);
     slow->status = PlanStatus::kNotConverged;
     slow->message = "only a slow extremal was found (t_f " + Num(best->extremal.final_time, 6) + ", " +
