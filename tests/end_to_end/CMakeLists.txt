@@ -1,13 +1,19 @@
 # End-to-end tests of issue 4: the three processes on their own DDS domain, driven by an
 # in-test client. Each executable is one CTest (label integration) with its own timeout.
 include(RetargetTesting)
-foreach(scenario nominal mismatch bad_requests bad_samples fleet_file faults stop)
+foreach(scenario nominal mismatch bad_requests bad_samples fleet_file faults)
   retarget_add_integration_test(e2e.${scenario}
     SOURCES ${scenario}_test.cpp
     LINK retarget_dds
     PROCESSES plant_sim planner executor
     TIMEOUT 240)
 endforeach()
+# Brake to rest (issue 13): stops of moving vehicles, and `retarget stop` from the CLI.
+retarget_add_integration_test(e2e.stop
+  SOURCES stop_test.cpp
+  LINK retarget_dds nlohmann_json::nlohmann_json
+  PROCESSES plant_sim planner executor retarget
+  TIMEOUT 240)
 # Closed loop on a vehicle that is not the planner's: identification in flight (issue 13).
 # Also recorded and plotted: `retarget record` and `retarget plot --summary-json` of one loop.
 retarget_add_integration_test(e2e.identification

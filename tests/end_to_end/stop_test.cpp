@@ -3,6 +3,8 @@
 // completes at rest.
 #include "system_fixture.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -77,14 +79,19 @@ TEST(Stop, AStopBrakesAMovingVehicleToRestInThePlannedMinimumTime) {
   }
 }
 
+// Through the CLI, as an operator would: `retarget stop --wait --json` on a vehicle at rest.
 TEST(Stop, AStopOfAVehicleAtRestCompletesWithoutTorque) {
   System system(RETARGET_TEST_NAME);
   ASSERT_TRUE(system.WaitTelemetry("sc-b", 0.0, std::chrono::seconds(20))) << system.Describe();
-  const std::uint64_t id = system.SendStop("sc-b");
-  const auto final_status = system.WaitFinal("sc-b", id);
-  ASSERT_TRUE(final_status) << system.Describe();
-  EXPECT_EQ(final_status->state(), msg::RetargetState::COMPLETED) << ShowHistory(system.History("sc-b", id));
-  EXPECT_EQ(final_status->planned_time(), 0.0);
+  test::ChildProcess cli({RETARGET_PROCESS_RETARGET, "stop", "--domain-id", std::to_string(system.domain()), "--config",
+                          system.config_dir(), "--vehicle", "sc-b", "--wait", "--json", "--timeout", "30"});
+  const auto exit = cli.WaitForExit(std::chrono::seconds(45));
+  ASSERT_TRUE(exit && exit->Succeeded()) << cli.Describe();
+  const nlohmann::json report = nlohmann::json::parse(cli.ReadStdout());
+  EXPECT_EQ(report.value("state", ""), "completed") << report.dump();
+  EXPECT_EQ(report.value("manoeuvre", ""), "stop") << report.dump();
+  EXPECT_EQ(report.value("tf_planned", -1.0), 0.0) << report.dump();
+  const std::uint64_t id = report.value("request_id", std::uint64_t{0});
   const RequestHistory h = system.History("sc-b", id);
   ASSERT_TRUE(h.schedule);
   EXPECT_TRUE(h.schedule->segments().empty());
@@ -93,6 +100,15 @@ TEST(Stop, AStopOfAVehicleAtRestCompletesWithoutTorque) {
   const auto next_final = system.WaitFinal("sc-b", next);
   ASSERT_TRUE(next_final);
   EXPECT_EQ(next_final->state(), msg::RetargetState::COMPLETED) << Show(next_final);
+}
+
+// Usage errors name the option and change nothing (exit 2, no DDS joined).
+TEST(Stop, TheCliRefusesAStopWithoutAVehicle) {
+  test::ChildProcess cli({RETARGET_PROCESS_RETARGET, "stop", "--wait"});
+  const auto exit = cli.WaitForExit(std::chrono::seconds(20));
+  ASSERT_TRUE(exit) << cli.Describe();
+  EXPECT_EQ(exit->exit_code, 2) << cli.Describe();
+  EXPECT_NE(cli.ReadStderr().find("--vehicle"), std::string::npos) << cli.ReadStderr();
 }
 
 }  // namespace
