@@ -18,8 +18,11 @@ drift:
 max_replans: 8
 # What an abort does to a vehicle mid-manoeuvre: finish_segments commands nothing, so the
 # plant runs the segments it was last sent to their end (rest near the target, open loop) and
-# then applies zero torque, link up or not; zero_torque sends a hold (the vehicle coasts).
-abort_action: finish_segments
+# then applies zero torque, link up or not; zero_torque sends a hold (the vehicle coasts);
+# brake, where the vehicle still moves after an abort that leaves the planner and telemetry
+# usable (re-plan limit, refused command), flies the planner's minimum-time stop, and
+# otherwise (and until the stop's command) does what finish_segments does.
+abort_action: brake
 # Completed when, after the last torque, the pointing error and both joint rates are below
 # these; re-planned (or aborted) when they are not within settle_time.
 completion:

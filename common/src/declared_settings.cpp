@@ -99,11 +99,14 @@ const SettingsScheme& ExecutorScheme() {
           .Number("drift.rate_tolerance", 1e-2, Above(0), AtMost(1e3), "rad/time unit",
                   "Re-plan from the measured state when a joint rate strays this far from the prediction.")
           .Integer("max_replans", 8, 0, 1000, "re-plans", "Re-plans allowed per request before it is aborted.")
-          .Choice("abort_action", "finish_segments", {"finish_segments", "zero_torque"},
+          .Choice("abort_action", "brake", {"brake", "finish_segments", "zero_torque"},
                   "What an abort does to a vehicle mid-manoeuvre. finish_segments: command nothing; the plant "
                   "runs the time-tagged segments it was last sent to their end (rest near the target, open "
                   "loop), then applies zero torque, whether or not the link to it is up. zero_torque: command "
-                  "a hold; the torque stops at once and the vehicle coasts at its current rates.")
+                  "a hold; the torque stops at once and the vehicle coasts at its current rates. brake: where "
+                  "the vehicle still moves after an abort that leaves the planner and telemetry usable (re-plan "
+                  "limit, refused command), ask the planner for the minimum-time stop and fly it; otherwise, and "
+                  "until the stop's command, as finish_segments.")
           .Number("completion.pointing_tolerance_rad", 1e-4, Above(0), AtMost(3.14159), "rad",
                   "Completed when, after the last torque, the pointing error is below this (and the rates below "
                   "completion.rate_tolerance).")

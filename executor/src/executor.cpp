@@ -496,6 +496,7 @@ Outputs Executor::OnSchedule(const Schedule& schedule, double wall_time) {
                                                      : Continue(track, schedule, wall_time);
       SyncJournal();
     }
+    if (track.brake && track.brake->replan_id == schedule.request_id) return FlyBrake(track, schedule);
     return out;  // else a re-plan nobody waits for any more (request finished meanwhile)
   }
   const auto done = track.finished.find(schedule.request_id);
@@ -524,6 +525,7 @@ Outputs Executor::Start(VehicleTrack& track, const Schedule& schedule, double wa
   Outputs out;
   const std::string& id = schedule.vehicle_id;
   JournalOwnership(id, schedule.request_id, schedule.admission_seq);
+  track.brake.reset();  // a new request takes the vehicle
   Execution e;
   e.request_id = schedule.request_id;
   e.seq = schedule.admission_seq;
@@ -627,11 +629,34 @@ Outputs Executor::Continue(VehicleTrack& track, const Schedule& schedule, double
   return out;
 }
 
-Outputs Executor::Abort(const std::string& vehicle_id, VehicleTrack& track, const std::string& reason) {
+Outputs Executor::Abort(const std::string& vehicle_id, VehicleTrack& track, const std::string& reason,
+                        bool may_brake, double wall_time) {
   Outputs out;
   Execution& e = *track.execution;
   std::string outcome;
-  if (e.command_id == 0) {
+  const bool moving = track.latest && std::max(std::abs(track.latest->state(1)), std::abs(track.latest->state(3))) >
+                                          CompletionRateTolerance();
+  const bool brake = options_.abort_action == ExecutorOptions::AbortAction::kBrake && may_brake && moving &&
+                     e.command_id != 0 && e.manoeuvre != core::Manoeuvre::kStop;
+  if (brake) {
+    VehicleTrack::Brake b;
+    b.replan_id = NextReplanId();
+    b.aborted_request_id = e.request_id;
+    b.seq = e.seq;
+    b.asked_wall = wall_time;
+    track.brake = b;
+    ReplanRequest r;
+    r.vehicle_id = vehicle_id;
+    r.request_id = b.replan_id;
+    r.replaces_request_id = e.request_id;
+    r.manoeuvre = core::Manoeuvre::kStop;
+    r.target = core::Target{0.0, std::numeric_limits<double>::infinity()};
+    r.planning_lead_time = replan_lead_.Lead();
+    if (Identified(track, e)) r.vehicle = e.estimate;  // braked as the vehicle it is
+    out.replans.push_back(r);
+    outcome = "; braking to rest (stop asked as re-plan " + Id(b.replan_id) +
+              "; until its command the plant flies the segments it has)";
+  } else if (e.command_id == 0) {
     outcome = "; no torque had been commanded";
   } else if (options_.abort_action == ExecutorOptions::AbortAction::kZeroTorque) {
     Command hold;
@@ -654,12 +679,35 @@ Outputs Executor::Abort(const std::string& vehicle_id, VehicleTrack& track, cons
   return out;
 }
 
+Outputs Executor::FlyBrake(VehicleTrack& track, const Schedule& schedule) {
+  Outputs out;
+  const VehicleTrack::Brake b = *track.brake;
+  track.brake.reset();
+  const double now = track.latest ? track.latest->sim_time : 0.0;
+  const double t0 = schedule.plan_start_sim_time;
+  if (track.execution || track.newest_seq > b.seq || !schedule.Flyable() || !(t0 > now)) return out;
+  Command c;
+  c.vehicle_id = schedule.vehicle_id;
+  c.command_id = track.next_command_id++;
+  // Under the brake's own (re-plan) id, which the planner admitted: no torque is ever commanded
+  // for a request after its final state (the lifecycle's invariant), and the telemetry shows
+  // the stop for what it is.
+  c.request_id = b.replan_id;
+  c.target = schedule.target;
+  c.segments = core::ShiftSegments(schedule.segments, t0);
+  c.hold = c.segments.empty();
+  NoteSent(track, c.command_id, now, true);
+  out.commands.push_back(std::move(c));
+  return out;
+}
+
 Outputs Executor::RequestReplan(const std::string& vehicle_id, VehicleTrack& track, const std::string& why,
                                 double wall_time) {
   Execution& e = *track.execution;
   if (static_cast<int>(e.replans) >= options_.max_replans) {
     return Abort(vehicle_id, track,
-                 "re-plan limit reached (" + std::to_string(options_.max_replans) + "): " + why);
+                 "re-plan limit reached (" + std::to_string(options_.max_replans) + "): " + why,
+                 /*may_brake=*/true, wall_time);
   }
   Outputs out;
   e.replans += 1;
@@ -739,8 +787,13 @@ double Executor::CompletionRateTolerance() const {
 std::optional<core::Vehicle> Executor::Identified(const VehicleTrack& track, const Execution& e) const {
   if (!options_.identification || !e.estimate) return std::nullopt;
   // Within its own spread of the fleet file's vehicle, the estimate says nothing the fleet file
-  // does not (and an early estimate's error would only be flown in).
-  if (core::RelativeDifference(e.estimate->vehicle, track.vehicle) <= 3.0 * e.estimate->max_relative_std) {
+  // does not (and an early estimate's error would only be flown in). Nor within
+  // identification_min_relative_change: the spread counts the telemetry's scatter, not the
+  // estimate's systematic errors (e2e.faults: commands the plant took late biased an exact
+  // model's estimate by 1e-4, 6 of its standard deviations, and its predicted miss of 1e-4
+  // rad/time cost 4 re-plans). Below that change the drift and settle checks correct the flight.
+  if (core::RelativeDifference(e.estimate->vehicle, track.vehicle) <=
+      std::max(options_.identification_min_relative_change, 3.0 * e.estimate->max_relative_std)) {
     return std::nullopt;
   }
   return e.estimate->vehicle;
@@ -906,7 +959,8 @@ Outputs Executor::OnPlantRefusal(const std::string& vehicle_id, std::uint64_t co
     SyncJournal();
     return out;
   }
-  Outputs out = Abort(vehicle_id, track, "plant refused command " + std::to_string(command_id) + ": " + reason);
+  Outputs out = Abort(vehicle_id, track, "plant refused command " + std::to_string(command_id) + ": " + reason,
+                      /*may_brake=*/true, wall_time);
   SyncJournal();
   return out;
 }
@@ -1022,6 +1076,8 @@ Outputs Executor::FollowTelemetry(const TelemetrySample& sample, double wall_tim
 Outputs Executor::Tick(double wall_time) {
   Outputs out;
   for (auto& [id, track] : tracks_) {
+    // A brake's stop not answered in time is given up: the plant finishes what it has.
+    if (track.brake && wall_time - track.brake->asked_wall > options_.replan_timeout_s) track.brake.reset();
     for (auto a = track.awaiting_schedule.begin(); a != track.awaiting_schedule.end();) {
       const auto [request_id, since] = *a++;
       if (wall_time - since.second <= options_.schedule_timeout_s) continue;

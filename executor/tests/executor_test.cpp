@@ -110,6 +110,7 @@ TEST(Executor, NominalScheduleCompletesWithAchievedTimeAndTinyError) {
 TEST(Executor, ModelMismatchTriggersBoundedReplansThenAborts) {
   ExecutorOptions o = Options();
   o.max_replans = 2;
+  o.abort_action = ExecutorOptions::AbortAction::kFinishSegments;
   Executor ex({{"sc-a", ModelA()}}, o);
   FakePlant plant;
   plant.vehicle.mass.I3 *= 1.05;  // the real vehicle is heavier than the planner thinks
@@ -138,7 +139,7 @@ TEST(Executor, ModelMismatchTriggersBoundedReplansThenAborts) {
   EXPECT_EQ(aborted.statuses[0].state, RequestState::kAborted);
   EXPECT_NE(aborted.statuses[0].reason.find("re-plan limit reached (2)"), std::string::npos)
       << aborted.statuses[0].reason;
-  // The default abort commands nothing: the plant finishes the segments it has.
+  // finish_segments commands nothing: the plant finishes the segments it has.
   EXPECT_TRUE(aborted.commands.empty());
   EXPECT_NE(aborted.statuses[0].reason.find("time-tagged segments of command"), std::string::npos)
       << aborted.statuses[0].reason;
@@ -178,6 +179,23 @@ TEST(Executor, IdentificationReplansForTheVehicleAsItIsBeforeDriftWould) {
   const auto [drifted, drift_at] = FirstReplanOnAHeavierPlant(o);
   EXPECT_FALSE(drifted.vehicle);
   EXPECT_LT(at, drift_at);
+}
+
+// An estimate within identification_min_relative_change (0.5 %) of the model is the model:
+// a plant 0.2 % heavier is corrected by the drift and settle checks, never by re-plans for the
+// "identified" vehicle (a bias that small is within the estimate's systematic errors).
+TEST(Executor, AnEstimateWithinTheMinimumChangeIsTheModel) {
+  Executor ex({{"sc-a", ModelA()}}, Options());
+  FakePlant plant;
+  plant.vehicle.mass.I3 *= 1.002;
+  double wall = 0.0;
+  ex.OnTelemetry(plant.Step(0.01), wall);
+  Fly(ex, plant, ex.OnSchedule(BangBangA(9, kPi / 2), wall).commands.at(0));
+  Outputs first;  // the first re-plan asked for (the miss a 0.2 % error leaves needs one)
+  for (int i = 0; i < 1500 && first.replans.empty(); ++i) first = ex.OnTelemetry(plant.Step(0.01), wall += 0.01);
+  ASSERT_EQ(first.replans.size(), 1u);
+  EXPECT_FALSE(first.replans[0].vehicle) << "re-planned for " << first.replans[0].vehicle->Describe();
+  EXPECT_EQ(first.statuses.at(0).reason.find("identified"), std::string::npos) << first.statuses.at(0).reason;
 }
 
 // The exact model flown, telemetry with noise of 1e-4 rad on each angle and 1e-3 rad/time on
@@ -291,7 +309,10 @@ TEST(Executor, FailedReplansAreRetriedWithinTheBudget) {
 // may be down would arrive late and stop the torque mid-manoeuvre, leaving the vehicle coasting);
 // the plant runs the segments it has to their end. With abort_action zero_torque, a hold.
 TEST(Executor, TelemetryLossAbortsAndLeavesThePlantItsSegments) {
-  for (const auto action : {ExecutorOptions::AbortAction::kFinishSegments, ExecutorOptions::AbortAction::kZeroTorque}) {
+  // kBrake does not brake on a telemetry loss (the planner could not plan from the current
+  // state): it does what kFinishSegments does.
+  for (const auto action : {ExecutorOptions::AbortAction::kFinishSegments, ExecutorOptions::AbortAction::kZeroTorque,
+                            ExecutorOptions::AbortAction::kBrake}) {
     ExecutorOptions o = Options();
     o.abort_action = action;
     Executor ex({{"sc-a", ModelA()}}, o);
@@ -308,7 +329,8 @@ TEST(Executor, TelemetryLossAbortsAndLeavesThePlantItsSegments) {
     EXPECT_EQ(out.statuses[0].state, RequestState::kAborted);
     const std::string& reason = out.statuses[0].reason;
     EXPECT_NE(reason.find("telemetry lost"), std::string::npos) << reason;
-    if (action == ExecutorOptions::AbortAction::kFinishSegments) {
+    EXPECT_TRUE(out.replans.empty());
+    if (action != ExecutorOptions::AbortAction::kZeroTorque) {
       EXPECT_TRUE(out.commands.empty());
       const std::string expected = "the plant finishes the " + std::to_string(sent.segments.size()) +
                                    " time-tagged segments of command " + std::to_string(sent.command_id);
@@ -679,6 +701,71 @@ TEST(Executor, AStopOfAVehicleAtRestIsAHoldThatCompletes) {
   const std::optional<StatusUpdate> final_status = RunToFinal(ex, plant, wall, 50);
   ASSERT_TRUE(final_status);
   EXPECT_EQ(final_status->state, RequestState::kCompleted) << final_status->reason;
+}
+
+// abort_action brake: a request aborted while the vehicle moves (here: the re-plan limit) asks
+// the planner for the stop, as a re-plan of the aborted request; its schedule is flown under
+// the aborted request's id and the vehicle ends at rest. A brake answered after a newer
+// request took the vehicle is not flown.
+TEST(Executor, AnAbortWhileMovingBrakesToRestWithThePlannersStop) {
+  for (const bool newer_request_first : {false, true}) {
+    ExecutorOptions o = Options();
+    o.max_replans = 0;
+    o.identification = false;  // the drift re-plan (over the limit) comes when it moves at speed
+    ASSERT_EQ(o.abort_action, ExecutorOptions::AbortAction::kBrake);  // the default
+    Executor ex({{"sc-a", ModelA()}}, o);
+    FakePlant plant;
+    plant.vehicle.mass.I3 *= 1.1;  // drifts: the first re-plan is over the limit
+    double wall = 0.0;
+    ex.OnTelemetry(plant.Step(0.01), wall);
+    Schedule first = BangBangA(1, kPi / 2);
+    first.admission_seq = 1;
+    Fly(ex, plant, ex.OnSchedule(first, wall).commands.at(0));
+    Outputs aborted;
+    for (int i = 0; i < 300 && aborted.statuses.empty(); ++i) aborted = ex.OnTelemetry(plant.Step(0.01), wall += 0.01);
+    ASSERT_EQ(aborted.statuses.size(), 1u);
+    EXPECT_EQ(aborted.statuses[0].state, RequestState::kAborted);
+    EXPECT_NE(aborted.statuses[0].reason.find("re-plan limit reached (0)"), std::string::npos);
+    EXPECT_NE(aborted.statuses[0].reason.find("braking to rest"), std::string::npos) << aborted.statuses[0].reason;
+    ASSERT_EQ(aborted.replans.size(), 1u);
+    const ReplanRequest& brake = aborted.replans[0];
+    EXPECT_EQ(brake.manoeuvre, core::Manoeuvre::kStop);
+    EXPECT_EQ(brake.replaces_request_id, 1u);
+    EXPECT_TRUE(Executor::IsReplanId(brake.request_id));
+    ASSERT_GT(std::abs(plant.x(1)), 0.1) << "not moving";
+    if (newer_request_first) {
+      Schedule next = BangBangA(2, 0.3);
+      next.admission_seq = 2;
+      next.initial_state = plant.x;  // not at rest: asks a re-plan, takes the vehicle
+      ex.OnSchedule(next, wall);
+    }
+    // The planner's stop from the state a lead ahead, on the true (heavier) vehicle.
+    const double start = plant.t + 0.05;
+    const core::State x0 = core::Propagate(plant.vehicle, plant.x, plant.t, start, plant.segments, 1e-4);
+    Schedule stop = StopA(brake.request_id, start, x0);
+    stop.final_time *= ShoulderInertia(plant.vehicle) / 2.0;  // I |x2| / T1 with the true inertia
+    stop.segments.back().end_time = stop.final_time;
+    const Outputs flown = ex.OnSchedule(stop, wall);
+    if (newer_request_first) {
+      EXPECT_TRUE(flown.commands.empty());
+      continue;
+    }
+    ASSERT_EQ(flown.commands.size(), 1u);
+    EXPECT_EQ(flown.commands[0].request_id, brake.request_id);  // not the finished request's
+    EXPECT_NEAR(flown.commands[0].segments.front().start_time, start, 1e-12);
+    EXPECT_TRUE(flown.statuses.empty());  // the brake has no lifecycle of its own
+    // As the plant does: what was pending is replaced from the command's first start.
+    std::vector<core::TorqueSegment> applied;
+    for (const core::TorqueSegment& g : plant.segments) {
+      if (g.start_time < start) applied.push_back({g.start_time, std::min(g.end_time, start), g.u1, g.u2});
+    }
+    for (const core::TorqueSegment& g : flown.commands[0].segments) applied.push_back(g);
+    plant.segments = applied;
+    while (plant.t < start + stop.final_time + 0.05) ex.OnTelemetry(plant.Step(0.01), wall += 0.01);
+    EXPECT_LT(std::abs(plant.x(1)), 1e-6);
+    // The same schedule again (durable topic) is not flown twice.
+    EXPECT_TRUE(ex.OnSchedule(stop, wall).commands.empty());
+  }
 }
 
 // A restarted executor adopts a stop in flight as a stop (journaled): it completes at rest.

@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <regex>
 #include <thread>
+#include <set>
 #include <vector>
 
 namespace retarget::e2e {
@@ -128,28 +129,44 @@ TEST(IdentificationRecorded, ThePlotMarksTheIdentificationAndEveryFlownReplan) {
   const std::string dir = test::MakeTempDir("retarget-e2e-plot");
   const std::string csv = dir + "/run.csv";
   test::ChildProcess record({RETARGET_PROCESS_RETARGET, "record", "--domain-id", std::to_string(system.domain()),
-                             "--config", system.config_dir(), "--vehicle", "sc-c", "--out", csv, "--until-final",
-                             "--duration", "60"});
+                             "--config", system.config_dir(), "--vehicle", "sc-c", "--out", csv, "--duration", "90"});
   // The recorder takes no history: the request waits until its readers have telemetry.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(15);
   while (test::ReadFile(csv).find("\ntelemetry,") == std::string::npos && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   ASSERT_NE(test::ReadFile(csv).find("\ntelemetry,"), std::string::npos) << record.Describe();
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // its status reader matched too
+  // Nor has it matched every status writer yet (the executor's may be discovered seconds later
+  // under load: seen missing the first re-plan's statuses). A stop of the resting vehicle is
+  // answered at once by the planner and the executor: once the recorder has the executor's
+  // "completed: stopped", it hears both.
+  const std::uint64_t warm_up = system.SendStop("sc-c");
+  ASSERT_TRUE(system.WaitFinal("sc-c", warm_up)) << system.Describe();
+  while (test::ReadFile(csv).find("completed: stopped") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline + std::chrono::seconds(15)) {
+    system.SendStop("sc-c");  // the recorder takes no history: ask again until it hears one
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  }
+  ASSERT_NE(test::ReadFile(csv).find("completed: stopped"), std::string::npos) << record.Describe();
   const std::uint64_t id = system.Send("sc-c", 90.0);
   const auto final_status = system.WaitFinal("sc-c", id, std::chrono::seconds(60));
   ASSERT_TRUE(final_status) << system.Describe();
   ASSERT_EQ(final_status->state(), msg::RetargetState::COMPLETED) << Show(final_status);
-  const auto recorded = record.WaitForExit(std::chrono::seconds(20));
-  ASSERT_TRUE(recorded && recorded->Succeeded()) << record.Describe();
+  // The final status reached the recorder too (it hears the executor): then stop it (SIGTERM).
+  while (test::ReadFile(csv).find("completed: at rest and aligned") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline + std::chrono::seconds(60)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  const test::ExitStatus recorded = record.Stop();
+  ASSERT_TRUE(recorded.Succeeded()) << record.Describe();
 
-  // Flown re-plans: the executor's "executing re-plan N" statuses, as the test saw them.
-  std::vector<std::string> flown;
+  // Flown re-plans: the executor's "executing re-plan N" statuses, as the test saw them, each
+  // once (the test's reader takes the durable history, so a status can arrive twice).
+  std::set<std::string> flown;
   for (const auto& s : system.AllStatuses()) {
     if (s.vehicle_id() == "sc-c" && s.source() == msg::StatusSource::SOURCE_EXECUTOR &&
         s.reason().to_string().rfind("executing re-plan ", 0) == 0) {
-      flown.push_back(s.reason().to_string());
+      flown.insert(s.reason().to_string());
     }
   }
   ASSERT_GE(flown.size(), 1u) << "no re-plan was flown: nothing to mark";
@@ -167,7 +184,7 @@ TEST(IdentificationRecorded, ThePlotMarksTheIdentificationAndEveryFlownReplan) {
   for (const nlohmann::json& panel : panels) {
     const auto replans = panel.at("replan_marks").get<std::vector<double>>();
     const auto identified = panel.at("identification_marks").get<std::vector<double>>();
-    EXPECT_EQ(replans.size(), flown.size()) << panel.dump();
+    EXPECT_EQ(replans.size(), flown.size()) << panel.dump() << "\nflown: " << ::testing::PrintToString(flown);
     ASSERT_GE(identified.size(), 1u) << panel.dump();
     // The vehicle is identified before the re-plan made for it takes effect.
     if (!replans.empty()) {

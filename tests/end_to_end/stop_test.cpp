@@ -79,6 +79,49 @@ TEST(Stop, AStopBrakesAMovingVehicleToRestInThePlannedMinimumTime) {
   }
 }
 
+// abort_action brake (the default): a request aborted mid-manoeuvre (here: no re-plan allowed,
+// and the plant's sc-c 2 % heavier than the planner's, so the first drift re-plan is over the
+// limit) is braked to rest by the planner's stop, flown under the stop's re-plan id.
+TEST(Stop, TheExecutorBrakesAVehicleWhoseRequestItAborted) {
+  System system(RETARGET_TEST_NAME, [](const std::string& dir) {
+    std::string fleet = test::ReadFile(dir + "/vehicles.yaml");
+    const std::string paper = "mass_properties: {I1: 0.25, I2: 0.25, I3: 1.0, I4: 0.375}";
+    const auto at = fleet.find(paper, fleet.find("id: sc-c"));
+    ASSERT_NE(at, std::string::npos);
+    fleet.replace(at, paper.size(), "mass_properties: {I1: 0.255, I2: 0.255, I3: 1.02, I4: 0.3825}");
+    std::ofstream(dir + "/vehicles_true.yaml") << fleet;
+    EditConfig(dir, "plant_sim.yaml", "fleet_file: vehicles.yaml", "fleet_file: vehicles_true.yaml");
+    EditConfig(dir, "executor.yaml", "max_replans: 8", "max_replans: 0");
+  });
+  const std::uint64_t id = system.Send("sc-c", 150.0);
+  const auto final_status = system.WaitFinal("sc-c", id);
+  ASSERT_TRUE(final_status) << system.Describe();
+  ASSERT_EQ(final_status->state(), msg::RetargetState::ABORTED) << Show(final_status);
+  EXPECT_NE(final_status->reason().to_string().find("re-plan limit reached (0)"), std::string::npos)
+      << Show(final_status);
+  ASSERT_NE(final_status->reason().to_string().find("braking to rest"), std::string::npos) << Show(final_status);
+  const auto at_abort = system.LatestTelemetry("sc-c");
+  ASSERT_TRUE(at_abort);
+  const double rate_at_abort = std::max(std::abs(at_abort->state()[1]), std::abs(at_abort->state()[3]));
+  ASSERT_GT(rate_at_abort, 0.1) << "not moving at the abort";
+  const auto rest = system.WaitTelemetry("sc-c", at_abort->sim_time() + 3.0, std::chrono::seconds(10));
+  ASSERT_TRUE(rest);
+  // The stop was planned (a re-plan of the aborted request) and flown under that re-plan's id,
+  // never under the aborted request's.
+  int brake_commands = 0;
+  for (const msg::TorqueCommand& c : system.AllCommands()) {
+    if (c.vehicle_id().to_string() != "sc-c") continue;
+    const bool after_abort = c.stamp_s() > final_status->stamp_s();
+    EXPECT_FALSE(after_abort && c.request_id() == id) << "a command for the aborted request";
+    if (after_abort && (c.request_id() >> 63) != 0 && !c.hold()) ++brake_commands;
+  }
+  EXPECT_EQ(brake_commands, 1) << system.Describe();
+  const double rate_after = std::max(std::abs(rest->state()[1]), std::abs(rest->state()[3]));
+  std::printf("brake after the abort: rate %.3g at the abort, %.3g three time units later\n", rate_at_abort, rate_after);
+  // Open loop on a 2 % model error: near rest, not exactly (the brake is not itself closed loop).
+  EXPECT_LT(rate_after, 0.05 * rate_at_abort);
+}
+
 // Through the CLI, as an operator would: `retarget stop --wait --json` on a vehicle at rest.
 TEST(Stop, AStopOfAVehicleAtRestCompletesWithoutTorque) {
   System system(RETARGET_TEST_NAME);

@@ -14,8 +14,10 @@ NodeOptions NodeOptionsFrom(const config::SettingValues& v) {
   e.drift_angle_tolerance_rad = v.Number("drift.angle_tolerance_rad");
   e.drift_rate_tolerance = v.Number("drift.rate_tolerance");
   e.max_replans = v.Integer("max_replans");
-  e.abort_action = v.String("abort_action") == "zero_torque" ? executor::ExecutorOptions::AbortAction::kZeroTorque
-                                                              : executor::ExecutorOptions::AbortAction::kFinishSegments;
+  const std::string abort_action = v.String("abort_action");
+  e.abort_action = abort_action == "zero_torque" ? executor::ExecutorOptions::AbortAction::kZeroTorque
+                   : abort_action == "brake"     ? executor::ExecutorOptions::AbortAction::kBrake
+                                                 : executor::ExecutorOptions::AbortAction::kFinishSegments;
   e.completion_pointing_tolerance_rad = v.Number("completion.pointing_tolerance_rad");
   e.completion_rate_tolerance = v.Number("completion.rate_tolerance");
   e.settle_time = v.Number("completion.settle_time");

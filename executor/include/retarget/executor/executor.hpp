@@ -175,8 +175,14 @@ struct ExecutorOptions {
   /// brings the vehicle to rest near the target open loop, and then applies zero torque by
   /// itself, so the state it ends in does not depend on a link that may be down. kZeroTorque
   /// sends a hold: the torque stops at once and the vehicle coasts at the rates it has.
-  enum class AbortAction { kFinishSegments, kZeroTorque };
-  AbortAction abort_action = AbortAction::kFinishSegments;
+  /// kBrake (the default): where the vehicle still moves and the abort leaves the planner and
+  /// the vehicle's telemetry usable (re-plan limit reached, command refused), the executor asks
+  /// the planner for the minimum-time stop (a re-plan of the aborted request with manoeuvre
+  /// kStop) and flies it; until its command, and for every other abort, as kFinishSegments.
+  /// The brake has no lifecycle of its own: the aborted request's final state says it was
+  /// asked for, and the telemetry shows it.
+  enum class AbortAction { kFinishSegments, kZeroTorque, kBrake };
+  AbortAction abort_action = AbortAction::kBrake;
   /// What the executor assumes of the telemetry's noise: the standard deviation of each
   /// measured joint angle (rad) and rate (rad/time). The drift tolerances are raised to at
   /// least 5 sqrt(2) sigma (no re-plan storm on noise alone), the completion tolerances to
@@ -379,6 +385,14 @@ class Executor {
     std::deque<std::uint64_t> finished_order;        // oldest first, bounded
     std::map<std::uint64_t, std::pair<std::uint64_t, double>> awaiting_schedule;  // id -> (seq, since)
     std::deque<SentCommand> sent;  // the last few commands, newest last
+    // A brake asked for after an abort (AbortAction::kBrake), until its schedule arrives.
+    struct Brake {
+      std::uint64_t replan_id = 0;         // the stop's re-plan id
+      std::uint64_t aborted_request_id = 0;
+      std::uint64_t seq = 0;               // the aborted request's admission
+      double asked_wall = 0.0;
+    };
+    std::optional<Brake> brake;
   };
   // Notes a command's timing (bounded per vehicle) and measures the lead a reported one used.
   void NoteSent(VehicleTrack& track, std::uint64_t command_id, double made_from, bool is_replan);
@@ -400,7 +414,13 @@ class Executor {
   void SyncJournal();
   std::uint64_t NextReplanId();
   Outputs Continue(VehicleTrack& track, const Schedule& schedule, double wall_time);
-  Outputs Abort(const std::string& vehicle_id, VehicleTrack& track, const std::string& reason);
+  // Ends the execution (aborted, with reason). may_brake: the abort leaves the planner and the
+  // telemetry usable, so AbortAction::kBrake asks for a stop (see ExecutorOptions).
+  Outputs Abort(const std::string& vehicle_id, VehicleTrack& track, const std::string& reason, bool may_brake = false,
+                double wall_time = 0.0);
+  // Flies the stop a brake asked for, unless a newer request took the vehicle meanwhile or
+  // the stop came too late or is not flyable (then the plant finishes what it has).
+  Outputs FlyBrake(VehicleTrack& track, const Schedule& schedule);
   Outputs RequestReplan(const std::string& vehicle_id, VehicleTrack& track, const std::string& why,
                         double wall_time);
   // Adds the sample to the execution's identifier when the torques since the previous one are
@@ -411,7 +431,8 @@ class Executor {
   // sample. Why to re-plan when it misses the completion tolerances by more than half.
   std::optional<std::string> PredictedMiss(const VehicleTrack& track, Execution& e, const TelemetrySample& sample);
   // The identified vehicle, when a confident estimate differs from the fleet file's by more
-  // than 3 of its standard deviations; nullopt otherwise (plan and predict with the model).
+  // than 3 of its standard deviations and by more than identification_min_relative_change;
+  // nullopt otherwise (plan and predict with the model).
   std::optional<core::Vehicle> Identified(const VehicleTrack& track, const Execution& e) const;
   // The configured tolerances, raised to what the telemetry noise allows.
   double DriftAngleTolerance(double since_anchor) const;  // time since the prediction's anchor
