@@ -553,6 +553,8 @@ Outputs Executor::Start(VehicleTrack& track, const Schedule& schedule, double wa
     }
     t0 = now.sim_time + start_lead_.Lead();
     track.execution->from_rest = schedule;
+    track.execution->torques_known_from = -std::numeric_limits<double>::infinity();  // at rest, no torque before
+
   } else if (t0 <= now.sim_time) {
     return RequestReplan(id, track,
                          "schedule arrived late: starts at sim time " + Fmt(t0) + ", vehicle already at " +
@@ -561,6 +563,7 @@ Outputs Executor::Start(VehicleTrack& track, const Schedule& schedule, double wa
   }
   Execution& ex = *track.execution;
   ex.first_torque_time = t0;
+  if (schedule.plan_start_sim_time >= 0) ex.torques_known_from = t0;  // what flies until t0 is not ours
   Command command = MakeCommand(id, track, schedule, t0);
   ex.command_made_from = now.sim_time;
   ex.command_is_replan = schedule.plan_start_sim_time >= 0;
@@ -836,6 +839,14 @@ bool Executor::Identify(const VehicleTrack& track, Execution& e, const Telemetry
   }
   if (e.applied_command == 0 || e.applied_command != e.command_id) {
     e.identifier->Restart();  // a command on its way: the torques from here on are not known
+    return false;
+  }
+  // Before torques_known_from nothing is known of the torques: a request from the current
+  // state takes over at its first segment, and until then the plant flies the previous
+  // request's, which `applied` does not hold (CI saw them read as zero torque and a healthy
+  // elbow judged "-9.57 of the torque commanded", a stuck joint).
+  if (sample.sim_time < e.torques_known_from) {
+    e.identifier->Restart();
     return false;
   }
   e.identifier->Add(sample.sim_time, sample.state, e.applied);

@@ -768,6 +768,66 @@ TEST(Executor, AnAbortWhileMovingBrakesToRestWithThePlannersStop) {
   }
 }
 
+// A request that preempts a moving vehicle takes over a lead after its command is accepted:
+// until its first segment the plant flies the previous request's torques, which this
+// execution's identifier does not know. Those samples must not be identified from (CI saw a
+// healthy elbow read "-9.57 of the torque commanded" and the request aborted as a stuck joint).
+TEST(Executor, APreemptingRequestIdentifiesOnlyFromItsOwnTorques) {
+  core::Vehicle c;
+  c.model = core::Model::C;
+  Executor ex({{"sc-a", c}}, Options());
+  FakePlant plant;
+  plant.vehicle = c;
+  double wall = 0.0;
+  ex.OnTelemetry(plant.Step(0.01), wall);
+  // Request 1: both joints driven (its pointing does not matter here).
+  Schedule first;
+  first.vehicle_id = "sc-a";
+  first.request_id = 1;
+  first.admission_seq = 1;
+  first.optimal = true;
+  first.target = core::Target{1.0, 100.0};
+  first.final_time = 3.0;
+  first.segments = {{0.0, 1.5, 1, 1}, {1.5, 3.0, -1, -1}};
+  Fly(ex, plant, ex.OnSchedule(first, wall).commands.at(0));
+  for (int i = 0; i < 100; ++i) ex.OnTelemetry(plant.Step(0.01), wall += 0.01);  // at speed
+  ASSERT_GT(std::abs(plant.x(1)) + std::abs(plant.x(3)), 0.5);
+  // Request 2 from the state 0.3 ahead (a stop with both torques against the motion), while
+  // the plant flies request 1's torques until then.
+  const double start = plant.t + 0.3;
+  const core::State x0 = core::Propagate(plant.vehicle, plant.x, plant.t, start, plant.segments, 1e-4);
+  Schedule stop;
+  stop.vehicle_id = "sc-a";
+  stop.request_id = 2;
+  stop.admission_seq = 2;
+  stop.optimal = true;
+  stop.manoeuvre = core::Manoeuvre::kStop;
+  stop.target = core::Target{0.0, std::numeric_limits<double>::infinity()};
+  stop.initial_state = x0;
+  stop.plan_start_sim_time = start;
+  stop.final_time = 0.6;
+  stop.segments = {{0.0, 0.6, -1, -1}};
+  const Outputs started = ex.OnSchedule(stop, wall);
+  ASSERT_EQ(started.commands.size(), 1u);
+  std::vector<core::TorqueSegment> applied;  // as the plant does: replaced from the first start
+  for (const core::TorqueSegment& g : plant.segments) {
+    if (g.start_time < start) applied.push_back({g.start_time, std::min(g.end_time, start), g.u1, g.u2});
+  }
+  for (const core::TorqueSegment& g : started.commands[0].segments) applied.push_back(g);
+  plant.segments = applied;
+  ex.OnPlantAcceptance("sc-a", started.commands[0].command_id, plant.t);
+  for (int i = 0; i < 80; ++i) {  // the lead and the stop's first half
+    const Outputs out = ex.OnTelemetry(plant.Step(0.01), wall += 0.01);
+    for (const auto& st : out.statuses) {
+      EXPECT_EQ(st.state, RequestState::kExecuting) << st.reason;
+      EXPECT_EQ(st.reason.find("does not respond"), std::string::npos) << st.reason;
+    }
+    for (const ReplanRequest& r : out.replans) {
+      EXPECT_FALSE(r.vehicle) << "identified from the previous request's torques: " << r.vehicle->Describe();
+    }
+  }
+}
+
 // A restarted executor adopts a stop in flight as a stop (journaled): it completes at rest.
 TEST(Executor, ARestartedExecutorAdoptsAStopAsAStop) {
   journal::MemoryJournal journal;

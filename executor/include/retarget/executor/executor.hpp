@@ -22,6 +22,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <map>
 #include <optional>
 #include <set>
@@ -313,6 +314,9 @@ class Executor {
     std::uint64_t seq = 0;               // its admission sequence
     core::Target target;
     core::Manoeuvre manoeuvre = core::Manoeuvre::kPoint;  // kStop: done at rest, angles free
+    // Sim time from which the torques the plant applies are this execution's (identification
+    // uses no sample before it): -inf from rest, the first segment's start from the current state.
+    double torques_known_from = -std::numeric_limits<double>::infinity();
     double planned_time = 0.0;           // t_f of the first plan
     double first_torque_time = -1.0;     // sim time the first command started
     std::uint64_t command_id = 0;        // latest command sent
