@@ -517,17 +517,20 @@ TEST_F(SecureSystem, AnExpiredPermissionsDocumentIsRefused) {
            LocalTime(Weakened("valid-permissions") ? not_after + 86400 : not_after)});
   const int domain = test::UniqueDomainId(RETARGET_TEST_NAME "-expiry");
   test::ChildProcess probe({kProbe, "--domain-id", std::to_string(domain), "--config", g_env->config, "--security",
-                            g_env->pki, "--identity", "operator-shortlived", "--listen", "60"});
+                            g_env->pki, "--identity", "operator-shortlived", "--listen", "240"});
   ASSERT_TRUE(probe.WaitForStdout("probe: ready", 20s)) << probe.Describe();
   ASSERT_LT(std::time(nullptr), not_after) << "the probe started too late to test this (machine too slow)";
   while (std::time(nullptr) <= not_after + 1) std::this_thread::sleep_for(100ms);
   std::vector<std::string> argv{RETARGET_PROCESS_PLANT_SIM, "--domain-id", std::to_string(domain), "--config",
-                                g_env->config, "--duration", "60"};
+                                g_env->config, "--duration", "240"};
   if (!Weakened("insecure")) argv.insert(argv.end(), {"--security", g_env->pki});
   test::ChildProcess plant(argv);
   ASSERT_TRUE(plant.WaitForStdout("plant_sim: ready", 30s)) << plant.Describe();
   Client control(domain, Weakened("insecure") ? "" : g_env->pki);
-  EXPECT_TRUE(control.WaitTelemetry("sc-a", -1.0, 20s)) << "control: a valid operator hears the plant\n" << plant.Describe();
+  // A setup bound, not a figure: the secure handshake of a new participant pair can take over a
+  // minute under a loaded CI run (Fast DDS 2.9.1 resends lost handshake messages at doubling
+  // intervals; clean-clone CI once saw no telemetry within 20 s here).
+  EXPECT_TRUE(control.WaitTelemetry("sc-a", -1.0, 150s)) << "control: a valid operator hears the plant\n" << plant.Describe();
   std::this_thread::sleep_for(6s);  // as long as the other probes listen
   probe.SendSignal(SIGTERM);
   ASSERT_TRUE(probe.WaitForExit(20s)) << probe.Describe();
@@ -552,12 +555,15 @@ TEST_F(SecureSystem, ARevokedIdentityIsRefusedByParticipantsThatLoadTheCrl) {
 
   const int domain = test::UniqueDomainId(RETARGET_TEST_NAME "-revocation");
   std::vector<std::string> argv{RETARGET_PROCESS_PLANT_SIM, "--domain-id", std::to_string(domain), "--config",
-                                g_env->config, "--duration", "60"};
+                                g_env->config, "--duration", "240"};
   if (!Weakened("insecure")) argv.insert(argv.end(), {"--security", dir});
   test::ChildProcess plant(argv);
   ASSERT_TRUE(plant.WaitForStdout("plant_sim: ready", 30s)) << plant.Describe();
   Client control(domain, Weakened("insecure") ? "" : dir);
-  EXPECT_TRUE(control.WaitTelemetry("sc-a", -1.0, 20s)) << "control: a valid operator hears the plant\n" << plant.Describe();
+  // A setup bound, not a figure: the secure handshake of a new participant pair can take over a
+  // minute under a loaded CI run (Fast DDS 2.9.1 resends lost handshake messages at doubling
+  // intervals; clean-clone CI once saw no telemetry within 20 s here).
+  EXPECT_TRUE(control.WaitTelemetry("sc-a", -1.0, 150s)) << "control: a valid operator hears the plant\n" << plant.Describe();
   const Outcome probe = RunToCompletion({kProbe, "--domain-id", std::to_string(domain), "--config", g_env->config,
                                          "--security", leaver, "--identity", "operator-leaver", "--listen", "6"},
                                         60s);
