@@ -19,6 +19,14 @@ using core::Manoeuvre;
 using core::Model;
 using core::State;
 
+// No wall-time budget: what these tests check must not depend on the machine's speed (under
+// AddressSanitizer a stop solve of model D takes 1-2 s, near the default budget of 2 s).
+PlanSummary SolveUnbounded(const PlanningProblem& p) {
+  PlannerOptions o;
+  o.max_solve_time_ms = 0.0;
+  return Solve(p, o);
+}
+
 PlanningProblem Stop(Model model, const State& x0) {
   PlanningProblem p;
   p.vehicle.model = model;
@@ -59,10 +67,10 @@ TEST(Stop, AVehicleAtRestNeedsNoTorque) {
 TEST(Stop, TheTargetPlaysNoPart) {
   PlanningProblem p = Stop(Model::D, State(0.0, 0.8, 0.5, -0.4));
   p.target.angle_rad = std::numeric_limits<double>::quiet_NaN();  // would be refused for a pointing
-  const PlanSummary a = Solve(p);
+  const PlanSummary a = SolveUnbounded(p);
   p.target.angle_rad = 1.0;
   p.target.distance = 3.0;
-  const PlanSummary b = Solve(p);
+  const PlanSummary b = SolveUnbounded(p);
   ASSERT_TRUE(a.IsOptimal()) << a.message;
   ASSERT_TRUE(b.IsOptimal()) << b.message;
   EXPECT_EQ(a.final_time, b.final_time);
@@ -84,7 +92,7 @@ TEST(Stop, OneAxisClosedFormAgreesWithTheStructureSearch) {
       State x0(angle(rng), model == Model::A ? rate(rng) : 0.0, angle(rng), model == Model::B ? rate(rng) : 0.0);
       PlanningProblem p = Stop(model, x0);
       p.vehicle = v;
-      const PlanSummary s = Solve(p);
+      const PlanSummary s = SolveUnbounded(p);
       ASSERT_TRUE(s.IsOptimal()) << ModelName(model) << " " << x0.transpose() << ": " << s.message;
       const StructureSearchSummary sto = SearchStopStructures(v, x0);
       ASSERT_TRUE(sto.found);
@@ -110,7 +118,7 @@ TEST(Stop, RandomMovingStatesOfRandomVehiclesStopAtRestNoFasterThanTheMomentumBo
       const State x0(angle(rng), rate(rng), angle(rng), rate(rng));
       PlanningProblem p = Stop(model, x0);
       p.vehicle = v;
-      const PlanSummary s = Solve(p);
+      const PlanSummary s = SolveUnbounded(p);
       ++cases;
       std::printf("%s case %2d: %-13s t_f %.6f bound %.6f %7.1f ms %s\n", std::string(ModelName(model)).c_str(), i,
                   std::string(PlanStatusName(s.status)).c_str(), s.final_time, MomentumLowerBound(v, x0),
@@ -147,7 +155,7 @@ TEST(Stop, TheStagedSearchFindsWhatTheExhaustiveOneFinds) {
       const State x0(angle(rng), rate(rng), angle(rng), rate(rng));
       PlanningProblem p = Stop(model, x0);
       p.vehicle = v;
-      const PlanSummary s = Solve(p);
+      const PlanSummary s = SolveUnbounded(p);
       ASSERT_TRUE(s.IsFlyable()) << ModelName(model) << " case " << i << ": " << s.message;
       StructureSearchOptions every;
       every.starts_per_structure = 3;
