@@ -22,7 +22,8 @@ if(BUILD_TESTING)
   )
   target_link_libraries(retarget_planner_test PRIVATE retarget_planner GTest::gtest_main)
   add_test(NAME planner.solver COMMAND retarget_planner_test)
-  set_tests_properties(planner.solver PROPERTIES LABELS unit TIMEOUT 300)
+  # Under AddressSanitizer (CI's second pass) this executable takes about 4 minutes.
+  set_tests_properties(planner.solver PROPERTIES LABELS unit TIMEOUT 480)
 
   add_executable(retarget_sto_test tests/switching_time_optimizer_test.cpp)
   target_link_libraries(retarget_sto_test PRIVATE retarget_planner GTest::gtest_main)
