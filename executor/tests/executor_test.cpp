@@ -38,6 +38,17 @@ struct FakePlant {
   double t = 0.0;
   std::vector<core::TorqueSegment> segments;
   void Apply(const Command& c) { segments = c.hold ? std::vector<core::TorqueSegment>{} : c.segments; }
+  // As the real plant takes a command: what was pending is replaced from the command's first
+  // start (the segments in flight before it go on).
+  void Take(const Command& c) {
+    const double from = c.segments.empty() ? t : c.segments.front().start_time;
+    std::vector<core::TorqueSegment> kept;
+    for (const core::TorqueSegment& g : segments) {
+      if (g.start_time < from) kept.push_back({g.start_time, std::min(g.end_time, from), g.u1, g.u2});
+    }
+    if (!c.hold) kept.insert(kept.end(), c.segments.begin(), c.segments.end());
+    segments = kept;
+  }
   TelemetrySample Step(double dt) {
     x = core::Propagate(vehicle, x, t, t + dt, segments, 1e-4);
     t += dt;
@@ -754,13 +765,7 @@ TEST(Executor, AnAbortWhileMovingBrakesToRestWithThePlannersStop) {
     EXPECT_EQ(flown.commands[0].request_id, brake.request_id);  // not the finished request's
     EXPECT_NEAR(flown.commands[0].segments.front().start_time, start, 1e-12);
     EXPECT_TRUE(flown.statuses.empty());  // the brake has no lifecycle of its own
-    // As the plant does: what was pending is replaced from the command's first start.
-    std::vector<core::TorqueSegment> applied;
-    for (const core::TorqueSegment& g : plant.segments) {
-      if (g.start_time < start) applied.push_back({g.start_time, std::min(g.end_time, start), g.u1, g.u2});
-    }
-    for (const core::TorqueSegment& g : flown.commands[0].segments) applied.push_back(g);
-    plant.segments = applied;
+    plant.Take(flown.commands[0]);
     while (plant.t < start + stop.final_time + 0.05) ex.OnTelemetry(plant.Step(0.01), wall += 0.01);
     EXPECT_LT(std::abs(plant.x(1)), 1e-6);
     // The same schedule again (durable topic) is not flown twice.
@@ -809,12 +814,7 @@ TEST(Executor, APreemptingRequestIdentifiesOnlyFromItsOwnTorques) {
   stop.segments = {{0.0, 0.6, -1, -1}};
   const Outputs started = ex.OnSchedule(stop, wall);
   ASSERT_EQ(started.commands.size(), 1u);
-  std::vector<core::TorqueSegment> applied;  // as the plant does: replaced from the first start
-  for (const core::TorqueSegment& g : plant.segments) {
-    if (g.start_time < start) applied.push_back({g.start_time, std::min(g.end_time, start), g.u1, g.u2});
-  }
-  for (const core::TorqueSegment& g : started.commands[0].segments) applied.push_back(g);
-  plant.segments = applied;
+  plant.Take(started.commands[0]);
   ex.OnPlantAcceptance("sc-a", started.commands[0].command_id, plant.t);
   for (int i = 0; i < 80; ++i) {  // the lead and the stop's first half
     const Outputs out = ex.OnTelemetry(plant.Step(0.01), wall += 0.01);
