@@ -26,6 +26,10 @@ solver:
   cache_capacity: 128
   # Models A and B: also solve numerically to check the closed form (costs one solve).
   check_analytic_numerically: false
+  # Models C and D: compare a cold solve from a moving state with the switching-time
+  # structure search (100-800 ms more; off so that in-flight re-plans arrive in time;
+  # docs/PLANNER_CONVERGENCE.md).
+  compare_moving_solves: false
 
 # Folder of the planner's durable state; "" = a per-user default ($RETARGET_STATE_DIR or
 # ~/.local/state/retarget). The option --state-dir overrides it.

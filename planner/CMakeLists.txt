@@ -7,6 +7,8 @@ add_library(retarget_planner
   src/shooting.cpp
   src/solver.cpp
   src/planner.cpp
+  src/from_switching_times.cpp
+  src/momentum_bound.cpp
   src/stop.cpp
   src/switching_time_optimizer.cpp
 )
@@ -24,6 +26,12 @@ if(BUILD_TESTING)
   add_test(NAME planner.solver COMMAND retarget_planner_test)
   # Under AddressSanitizer (CI's second pass) this executable takes about 4 minutes.
   set_tests_properties(planner.solver PROPERTIES LABELS unit TIMEOUT 480)
+
+  # Issue 8's starting states (rest at any angles, moving): samples of the benchmark's sets.
+  add_executable(retarget_starting_states_test tests/starting_states_test.cpp)
+  target_link_libraries(retarget_starting_states_test PRIVATE retarget_planner GTest::gtest_main)
+  add_test(NAME planner.starting_states COMMAND retarget_starting_states_test)
+  set_tests_properties(planner.starting_states PROPERTIES LABELS unit TIMEOUT 600)
 
   add_executable(retarget_sto_test tests/switching_time_optimizer_test.cpp)
   target_link_libraries(retarget_sto_test PRIVATE retarget_planner GTest::gtest_main)

@@ -57,6 +57,13 @@ const SettingsScheme& PlannerScheme() {
                    "(about 15 kB), so this bounds the planner's memory.")
           .Bool("solver.check_analytic_numerically", false,
                 "Models A and B: also solve numerically to check the closed form (costs one solve).")
+          .Bool("solver.compare_moving_solves", false,
+                "Models C and D: compare a cold solve from a moving state with the independent switching-time "
+                "structure search and solve from its schedule where that is faster (a cold solve from a moving state "
+                "can land on a local extremal 0.3-16 % slower than the fastest; docs/PLANNER_CONVERGENCE.md). Costs "
+                "100-800 ms per such solve, which makes in-flight re-plans arrive after their lead (measured: "
+                "e2e.identification's model C case went from 1.01 to 1.06 of the true minimum time), so off here; "
+                "on in the library and `retarget plan`.")
           .String("state_dir", "", true,
                   "Folder of the planner's durable state (request journal); empty: a per-user default.")
           .Integer("retention.max_records", 64, 1, 1000000, "records per vehicle",

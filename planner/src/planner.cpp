@@ -2,6 +2,8 @@
 #include "retarget/planner/switching_time_optimizer.hpp"
 
 #include "retarget/planner/extremal.hpp"
+#include "from_switching_times.hpp"
+#include "momentum_bound.hpp"
 #include "solver.hpp"
 #include "stop.hpp"
 
@@ -370,6 +372,7 @@ struct Verified {
   double sign_violation = 0.0;
   bool points_at_target = false;
   double pointing_error = 0.0;
+  bool at_momentum_bound = false;  // minimal by the bound, no costate (VerifyAtMomentumBound)
 };
 
 bool Drives(Model model, int control) {
@@ -531,6 +534,54 @@ Verified Verify(const ShootingProblem& P, const Extremal& candidate, const Plann
         << v.hamiltonian_max_abs << ")";
   }
   v.message = msg.str();
+  return v;
+}
+
+// A model C plan at the shoulder-momentum bound (momentum_bound.hpp) as a candidate: the
+// schedule integrated and merged like any other, then checked on what needs no costate, the
+// boundary conditions (11), (12) and pointing at the target. Its minimality is the bound's;
+// u2 is singular there, so no costate is reported (zero) and |H| and the signs (18) are not
+// checked (reported as 0).
+Verified VerifyAtMomentumBound(const ShootingProblem& P, const BangBangSchedule& schedule, const PlannerOptions& o) {
+  Verified v;
+  Extremal& e = v.extremal;
+  const detail::Guess g = detail::GuessFromSchedule(schedule, SwitchingSignCheck{});
+  e.initial_costate = Costate::Zero();
+  e.final_time = g.final_time;
+  e.structure = g.structure;
+  e.switch_times = g.switch_times;
+  e.tolerance = o.integration_tolerance;
+  e.origin = "shoulder-momentum bound (switching-time search, u1 held against p1)";
+  std::vector<ScheduledSwitch> switches;
+  for (std::size_t k = 0; k < e.switch_times.size(); ++k) switches.push_back({e.switch_times[k], e.structure.switch_controls[k]});
+  e.trajectory = IntegrateScheduled(P.vehicle, P.initial_state, e.initial_costate, e.structure.initial_control, switches,
+                                    e.final_time, o.integration_tolerance, 20000, true);
+  std::string why;
+  if (!e.trajectory.ok || !MergeShortArcsAndReintegrate(P, o, &e, &why) || e.trajectory.pieces.empty()) {
+    v.status = PlanStatus::kNotConverged;
+    v.message = "momentum bound: integration of the schedule failed " + why + e.trajectory.failure;
+    return v;
+  }
+  const core::State& xf = e.trajectory.final_state;
+  v.residuals.final_rate_1 = xf(1);
+  v.residuals.final_rate_2 = xf(3);
+  v.residuals.pointing = core::PointingResidual(P.target, xf);
+  v.points_at_target = core::PointsAtTarget(P.target, xf);
+  v.pointing_error = core::PointingError(P.target, xf);
+  const double bound = detail::MomentumLowerBound(P.vehicle, P.initial_state);
+  if (!(v.residuals.MaxAbs() <= o.boundary_tolerance) || !v.points_at_target ||
+      !(e.final_time <= bound * (1.0 + detail::kMomentumBoundMatch))) {
+    v.status = PlanStatus::kConditionsViolated;
+    v.message = "momentum bound: the schedule ends with residual " + Num(v.residuals.MaxAbs(), 3) +
+                (v.points_at_target ? "" : ", pointing away") + ", t_f " + Num(e.final_time, 12) + " against the bound " +
+                Num(bound, 12);
+    return v;
+  }
+  v.status = PlanStatus::kOptimal;
+  v.at_momentum_bound = true;
+  v.message = "minimal by the shoulder-momentum bound: t_f = |p1(0)| / T1 = " + Num(bound, 10) +
+              ", u1 at its limit throughout; u2 is not unique there (a singular arc of u2), so no costate is "
+              "verified; residual " + Num(v.residuals.MaxAbs(), 3);
   return v;
 }
 
@@ -732,8 +783,8 @@ std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o,
   const ShootingProblem& P = frame.canonical;
   const bool at_rest = AtRest(P.initial_state);
   std::vector<double> turns{frame.turn};
-  if (o.search_all_candidates && (frame.turn > 150.0 * kPi / 180.0 || !at_rest)) {
-    turns.push_back(frame.turn - 2.0 * kPi);
+  if (o.search_all_candidates && (std::abs(frame.turn) > 150.0 * kPi / 180.0 || !at_rest)) {
+    turns.push_back(frame.turn - std::copysign(2.0 * kPi, frame.turn));  // the other way round
   }
   auto note = [&](const std::string& what) {
     if (!failures->empty()) *failures += "; ";
@@ -852,6 +903,7 @@ void FillSummary(const Frame& frame, const Verified& v, const PlannerOptions& o,
   s->status = v.status;
   s->message = v.message;
   s->method = e.origin;
+  s->at_momentum_bound = v.at_momentum_bound;
   s->final_time = e.final_time;
   s->initial_costate = sign * e.initial_costate;
   s->final_costate = sign * e.trajectory.final_costate;
@@ -1035,9 +1087,37 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
   // the independent switching-time optimisation (switching_time_optimizer.hpp): it stands
   // when no bang-bang schedule of the usual structures is faster.
   double estimate = std::numeric_limits<double>::infinity();
+  std::optional<StructureSearchSummary> sto;  // the structure search, once run
   std::optional<double> sto_best;  // fastest t_f of the structure search, once run
   std::string plausibility_note;
   bool plausibility_cut_short = false;  // the check did not try every structure
+  // Runs the structure search once, under what is left of the solve's budget (issue 8's
+  // contract): a search cut short proves nothing (plausibility_cut_short).
+  auto run_structure_search = [&]() {
+    if (sto_best) return;
+    sto_best = std::numeric_limits<double>::infinity();
+    StructureSearchOptions check;
+    if (options.max_solve_time_ms > 0.0) {
+      check.max_solve_time_ms = std::max(options.max_solve_time_ms - deadline.ElapsedMs(), 1e-3);
+    }
+    try {
+      sto = SearchSwitchingStructures(P.vehicle, P.initial_state, P.target, check);
+      if (sto->found) sto_best = sto->best.final_time;
+      plausibility_cut_short = sto->timed_out;
+    } catch (const std::exception& e) {
+      // Fails closed: an answer the check could not judge is not called optimal.
+      plausibility_note = std::string("; switching-time check failed: ") + e.what();
+      plausibility_cut_short = true;
+    }
+  };
+  // The structure search's best needed switch pairs beyond its default structures and its
+  // signs (18) still fail: bang-bang chattering towards a singular arc (as for a stop).
+  auto structure_search_chatters = [&]() {
+    if (!sto || !sto->found || !sto->best.sign_check.computed) return false;
+    const BangBangStructure b = sto->best.effective_structure;
+    return (b.u1.switch_count > 3 || b.u2.switch_count > 2) &&
+           sto->best.sign_check.violation > options.switching_sign_tolerance;
+  };
   auto plausible = [&](double final_time) {
     if (!(P.vehicle.model == Model::C || P.vehicle.model == Model::D)) return true;
     if (!std::isfinite(estimate)) {
@@ -1046,25 +1126,8 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
       }
       if (std::isfinite(remaining_on_cached_plan)) estimate = std::min(estimate, remaining_on_cached_plan);
     }
-    if (!(final_time > kSlowFactor * estimate)) return true;
-    if (!sto_best) {
-      sto_best = std::numeric_limits<double>::infinity();
-      // Under what is left of the solve's budget (issue 8's contract): a check cut short
-      // proves nothing, and the answer is then not returned as optimal (time_limit).
-      StructureSearchOptions check;
-      if (options.max_solve_time_ms > 0.0) {
-        check.max_solve_time_ms = std::max(options.max_solve_time_ms - deadline.ElapsedMs(), 1e-3);
-      }
-      try {
-        const StructureSearchSummary sto = SearchSwitchingStructures(P.vehicle, P.initial_state, P.target, check);
-        if (sto.found) sto_best = sto.best.final_time;
-        plausibility_cut_short = sto.timed_out;
-      } catch (const std::exception& e) {
-        // Fails closed: an answer the check could not judge is not called optimal.
-        plausibility_note = std::string("; switching-time check failed: ") + e.what();
-        plausibility_cut_short = true;
-      }
-    }
+    if (!(final_time > kSlowFactor * estimate) && !(sto_best && *sto_best < final_time * (1.0 - 1e-6))) return true;
+    run_structure_search();
     if (plausibility_cut_short && *sto_best >= final_time * (1.0 - 1e-6)) return false;
     return *sto_best >= final_time * (1.0 - 1e-6);
   };
@@ -1078,9 +1141,15 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
       failures = "closed form: integration of the closed-form plan failed";
     }
     if (options.check_analytic_numerically) {
+      // The numerical search starts from the closed form's turn of the driven joint (model A
+      // turns link 2 with the shoulder, so the elbow's bearing of the target, frame.turn, can
+      // point the other way round); a faster extremal it finds still shows as a difference.
+      Frame check = frame;
+      const int driven = (P.vehicle.model == Model::A) ? 0 : 2;
+      if (std::isfinite(slew.final_time)) check.turn = slew.final_angle_rad - P.initial_state(driven);
       std::string why;
       const std::vector<Verified> numeric =
-          ColdSearch(frame, options, settings, &counters, deadline, &why);
+          ColdSearch(check, options, settings, &counters, deadline, &why);
       double best = std::numeric_limits<double>::infinity();
       for (const Verified& n : numeric) {
         if (n.status == PlanStatus::kOptimal) best = std::min(best, n.extremal.final_time);
@@ -1174,6 +1243,62 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
       std::vector<Verified> cold = ColdSearch(frame, options, settings, &counters, deadline, &failures);
       for (Verified& v : cold) candidates.push_back(std::move(v));
     }
+    // Last, when no plausible extremal was found: the structure search's schedules as
+    // guesses (from_switching_times.hpp), fastest first, each verified like any other.
+    bool plausible_found = false;
+    double fastest = std::numeric_limits<double>::infinity();
+    for (const Verified& v : candidates) {
+      plausible_found = plausible_found || (v.status == PlanStatus::kOptimal && plausible(v.extremal.final_time));
+      if (v.status == PlanStatus::kOptimal) fastest = std::min(fastest, v.extremal.final_time);
+    }
+    // From a moving state a cold solve can land on a local extremal that is not the fastest
+    // (PlannerOptions::compare_moving_solves): the structure search is the comparison.
+    if (plausible_found && options.compare_moving_solves && !AtRest(P.initial_state) && !summary.warm_started &&
+        !deadline.Expired()) {
+      run_structure_search();
+      if (sto_best && *sto_best < fastest * (1.0 - 1e-6)) plausible_found = false;
+    }
+    if (!plausible_found && !deadline.Expired() && P.vehicle.model == Model::C &&
+        core::ShoulderAngularMomentum(P.vehicle.mass, P.initial_state) != 0.0) {
+      // Model C with shoulder momentum: the plan may be the momentum bound, where u2 is
+      // singular and the costate search cannot converge (momentum_bound.hpp).
+      BangBangSchedule at_bound;
+      std::string why;
+      const double remaining = options.max_solve_time_ms > 0.0
+                                   ? std::max(options.max_solve_time_ms - deadline.ElapsedMs(), 1e-3)
+                                   : std::numeric_limits<double>::infinity();
+      if (detail::SearchPointingAtMomentumBound(P.vehicle, P.initial_state, P.target, options.integration_tolerance,
+                                                remaining, &at_bound, &counters.integrations, &why)) {
+        Verified v = VerifyAtMomentumBound(P, at_bound, options);
+        plausible_found = v.status == PlanStatus::kOptimal;
+        if (!plausible_found) failures += "; " + v.message;
+        candidates.push_back(std::move(v));
+      } else {
+        failures += "; " + why;
+      }
+    }
+    if (!plausible_found && !deadline.Expired()) {
+      run_structure_search();
+      if (sto) {
+        constexpr int kStructureSearchGuesses = 4;
+        for (const detail::Guess& g :
+             detail::GuessesFromStructureSearch(P.vehicle, P.initial_state, P.target, *sto, kStructureSearchGuesses)) {
+          if (deadline.Expired()) break;
+          Extremal e;
+          std::string why;
+          if (detail::SolveFromStructuredGuess(P, g, settings, &counters, deadline, &e, &why) &&
+              detail::Polish(P, settings, &counters, deadline, &e, &why)) {
+            e.origin = "structure search (switching-time optimisation) + " + e.origin;
+            Verified v = Verify(P, e, options);
+            const bool done = v.status == PlanStatus::kOptimal;
+            candidates.push_back(std::move(v));
+            if (done) break;  // fastest first: the next ones are slower
+          } else {
+            failures += "; from the structure search's schedule: " + why;
+          }
+        }
+      }
+    }
   }
 
   summary.iterations = counters.iterations;
@@ -1209,6 +1334,14 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
                          (deadline.Expired() ? "ran out of the time budget of " + Num(options.max_solve_time_ms, 6) + " ms"
                                              : std::string("could not finish")) +
                          plausibility_note + ": not returned as optimal";
+  } else if (best && best->status == PlanStatus::kOptimal && !plausible(best->extremal.final_time) &&
+             structure_search_chatters()) {
+    Verified* slow = const_cast<Verified*>(best);
+    slow->status = PlanStatus::kSingularArc;
+    slow->message = "the structure search's inserted switch pairs keep shortening t_f (to " + Num(*sto_best, 8) +
+                    ", the fastest verified bang-bang extremal takes " + Num(best->extremal.final_time, 8) +
+                    ") while the signs (18) still fail by " + Num(sto->best.sign_check.violation, 3) +
+                    ": bang-bang chatters towards a singular arc, and no bang-bang plan is minimal";
   } else if (best && best->status == PlanStatus::kOptimal && !plausible(best->extremal.final_time)) {
     Verified* slow = const_cast<Verified*>(best);
     slow->status = PlanStatus::kNotConverged;
@@ -1220,7 +1353,7 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
   }
   if (!best) {
     summary.status = deadline.Expired() ? PlanStatus::kTimeLimit
-                     : IsChattering(failures) ? PlanStatus::kSingularArc
+                     : IsChattering(failures) || structure_search_chatters() ? PlanStatus::kSingularArc
                                               : PlanStatus::kNotConverged;
     summary.message = (deadline.Expired() ? "time budget of " + Num(options.max_solve_time_ms, 6) +
                                                 " ms exhausted; "

@@ -1,6 +1,8 @@
 // Brake to rest: see stop.hpp for the method.
 #include "stop.hpp"
 
+#include "momentum_bound.hpp"
+
 #include "retarget/planner/extremal.hpp"
 #include "retarget/planner/switching_time_optimizer.hpp"
 
@@ -69,16 +71,6 @@ void FillSegments(const BangBangSchedule& s, Model model, PlanSummary* out) {
   }
 }
 
-// The shoulder's generalised momentum p1 = dT/dtheta1' changes only by the shoulder's
-// generalised force Q1 = T1 u1 + (1 - alpha) T2 u2 (the kinetic energy does not depend on
-// theta1), so no control stops the vehicle sooner than |p1(0)| / (T1 + (1 - alpha) T2).
-double MomentumLowerBound(const core::Vehicle& v, const core::State& x) {
-  return std::abs(core::ShoulderAngularMomentum(v.mass, x)) /
-         (v.torque_limit_1 + (1.0 - v.Alpha()) * v.torque_limit_2);
-}
-
-// A schedule within this relative distance of the momentum bound is minimal by the bound.
-constexpr double kBoundMatch = 1e-9;
 
 }  // namespace
 
@@ -154,7 +146,7 @@ PlanSummary SolveStop(const PlanningProblem& problem, const PlannerOptions& opti
     };
     auto structures = [](std::initializer_list<int> u1_counts, std::initializer_list<int> u2_counts,
                          std::initializer_list<int> u1_signs) {
-      std::vector<BangBangStructure> out;
+      std::vector<BangBangStructure> list;
       for (int sign1 : u1_signs) {
         for (int sign2 : {-1, +1}) {
           for (int n1 : u1_counts) {
@@ -163,12 +155,12 @@ PlanSummary SolveStop(const PlanningProblem& problem, const PlannerOptions& opti
               BangBangStructure b;
               b.u1 = {sign1, n1};
               b.u2 = {sign2, n2};
-              out.push_back(b);
+              list.push_back(b);
             }
           }
         }
       }
-      return out;
+      return list;
     };
     try {
       const double p1 = core::ShoulderAngularMomentum(v.mass, x0);
@@ -179,7 +171,7 @@ PlanSummary SolveStop(const PlanningProblem& problem, const PlannerOptions& opti
         at_bound.starts_per_structure = 3;
         at_bound.max_refinements = 0;
         stage(at_bound);
-        done = found.found && found.best.final_time <= MomentumLowerBound(v, x0) * (1.0 + kBoundMatch);
+        done = found.found && found.best.final_time <= MomentumLowerBound(v, x0) * (1.0 + kMomentumBoundMatch);
       }
       if (!done && !timed_out) {
         StructureSearchOptions simple;
@@ -240,12 +232,13 @@ PlanSummary SolveStop(const PlanningProblem& problem, const PlannerOptions& opti
   // unique (any profile that also stops the elbow in that time is as fast), so its switching
   // function vanishes (a singular arc of u2 in Pontryagin's terms) and is not checked.
   const double bound = MomentumLowerBound(v, x0);
-  const bool meets_bound = v.model == Model::C && schedule.final_time <= bound * (1.0 + kBoundMatch);
+  const bool meets_bound = v.model == Model::C && schedule.final_time <= bound * (1.0 + kMomentumBoundMatch);
   if (std::max(std::abs(out.residuals.final_rate_1), std::abs(out.residuals.final_rate_2)) <=
           options.boundary_tolerance &&
       meets_bound) {
     out.boundary_residual = out.residuals.MaxAbs();
     out.method += ", minimal by the shoulder-momentum bound";
+    out.at_momentum_bound = true;
     if (timed_out) out.method += " (search cut by the time budget)";
     return finish(PlanStatus::kOptimal, "stop: rates to zero in |p1(0)|/T1 = " + Sci(bound) +
                                             ", the shoulder-momentum lower bound: minimal");

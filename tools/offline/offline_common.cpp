@@ -285,6 +285,8 @@ nlohmann::json SummaryToJson(const planner::PlanSummary& s, const ChosenVehicle*
   j["iterations"] = s.iterations;
   j["candidates_compared"] = s.candidates_compared;
   j["warm_started"] = s.warm_started;
+  j["method"] = s.method;
+  j["at_momentum_bound"] = s.at_momentum_bound;
   return j;
 }
 

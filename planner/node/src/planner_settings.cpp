@@ -33,6 +33,7 @@ NodeOptions NodeOptionsFrom(const config::SettingValues& v) {
   o.planner.use_warm_start = v.Bool("solver.use_warm_start");
   o.planner.cache_capacity = static_cast<std::size_t>(v.Integer("solver.cache_capacity"));
   o.planner.check_analytic_numerically = v.Bool("solver.check_analytic_numerically");
+  o.planner.compare_moving_solves = v.Bool("solver.compare_moving_solves");
   std::string error;
   if (!o.planner.IsValid(&error)) v.Fail("solver", error);
   if (!o.service.IsValid(&error)) throw config::ConfigError(v.origin() + ": " + error);

@@ -29,7 +29,17 @@
 //   3. the minimizing-boundary-condition method of Sec. IV (NLopt LD_SLSQP: min H(0)^2 s.t.
 //      (26), then s.t. (26) and (22)), its iterate polished by Newton (with
 //      PlannerOptions::minimizing_boundary_condition_first this runs first, as in the paper);
-//   4. continuation in Psi from a small turn (and, from a moving state, in the initial rates).
+//   4. continuation in Psi from a small turn (and, from a moving state, in the initial rates);
+//   5. model C with shoulder momentum, when no plausible extremal was found: the schedules
+//      with u1 held against the shoulder's momentum p1 (detail::SearchPointingAtMomentumBound,
+//      planner/src/momentum_bound.hpp). One that points at the target at rest in |p1(0)| / T1,
+//      the least time in which any control stops p1, is minimal outright; u2 is singular there
+//      (not unique), so no costate is verified (PlanSummary::at_momentum_bound);
+//   6. when still no plausible extremal was found, or a cold solve from a moving state is
+//      slower than the independent switching-time structure search
+//      (PlannerOptions::compare_moving_solves): the search's schedules, fastest first, as
+//      guesses of structure, switching times and lambda(0) from its KKT multipliers
+//      (detail::GuessesFromStructureSearch, planner/src/from_switching_times.hpp).
 // Every extremal found is polished at the final tolerance, its arcs shorter than
 // PlannerOptions::min_segment_duration merged (the rule at PlanSummary::segments), and
 // verified (residuals, |H| along the trajectory, signs of the switching functions, pointing
@@ -38,11 +48,13 @@
 // Warm starts reuse the cache: a neighbouring target's solution, or, when the initial state
 // lies on a cached plan (re-planning), the costates of that plan at that point.
 //
-// Known limitations (measured, see the tests): within ~1e-4 deg of an angle where the control
-// structure changes (a pair of switches born from a tangential zero) a solve may fail with
-// not_converged; a cold re-plan from a state in the last arcs of an optimal trajectory (no
-// switch of some control left) may return a neighbouring extremal ~2e-5 slower (the cache
-// solves those exactly).
+// Known limitations (measured, see the tests and docs/PLANNER_CONVERGENCE.md): within ~1e-4
+// deg of an angle where the control structure changes (a pair of switches born from a
+// tangential zero) a solve may fail with not_converged; a cold re-plan from a state in the last
+// arcs of an optimal trajectory (no switch of some control left) may return a neighbouring
+// extremal ~2e-5 slower (the cache solves those exactly). From moving states with large rates
+// some optima chatter towards a singular arc (reported as singular_arc, not flown), and about
+// 7 % of model D's moving states end not_converged; a moving-state solve takes 100-1500 ms.
 //
 // A stop (PlanningProblem::manoeuvre = kStop, brake to rest with the angles free) is solved
 // otherwise: closed form for A and B, the switching-time structure search for C and D, each
@@ -143,6 +155,14 @@ struct PlannerOptions {
   /// the vehicle is moving, and return the fastest verified extremal. Off: only the
   /// shorter turn (faster; from a moving state the longer turn can be the faster one).
   bool search_all_candidates = true;
+  /// Models C and D, a cold solve from a moving state: compare the fastest verified extremal
+  /// with the independent switching-time structure search (switching_time_optimizer.hpp) and,
+  /// where that finds a faster schedule, solve from it. From moving states the costate search
+  /// can converge on a local extremal that is not the fastest (4 of 15 random moving states
+  /// of planner.starting_states, 0.3-16 % slower). Off: faster (the search costs 100-800 ms)
+  /// but such a plan can be returned as optimal. Warm solves along a cached plan are not
+  /// compared (its tail is optimal by the principle of optimality).
+  bool compare_moving_solves = true;
   /// Wall-time budget of one Solve, ms; the search stops and reports not_converged when it
   /// is exceeded. <= 0 means no limit.
   double max_solve_time_ms = 2000.0;
@@ -282,6 +302,13 @@ struct PlanSummary {
   /// t_f; NaN when not computed.
   double analytic_check_difference = 0.0;
 
+  /// Minimal by the shoulder-momentum bound rather than by Pontryagin's conditions: model C
+  /// (a pointing or a stop) with t_f = |p1(0)| / T1, the least time in which any control
+  /// brings the shoulder's momentum to zero (planner/src/momentum_bound.hpp). u2 is then
+  /// singular (not unique), so no costate is verified: initial_costate and final_costate are
+  /// zero, hamiltonian_max_abs and switching_sign_violation 0; the residuals of (11) and (12)
+  /// are the schedule's own.
+  bool at_momentum_bound = false;
   std::string method;            ///< which search strategy produced the returned plan
   int iterations = 0;            ///< optimiser + Newton iterations, all candidates
   int integrations = 0;          ///< integrations of the state-costate system
