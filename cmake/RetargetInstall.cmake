@@ -2,6 +2,7 @@
 #
 #   <prefix>/bin/retarget                                the CLI
 #   <prefix>/libexec/retarget/{plant_sim,planner,executor}
+#   <prefix>/libexec/retarget/retarget-dds                the CLI's DDS commands (tools/dds_commands.hpp)
 #   <prefix>/share/retarget/config/                      default config (copied from config/)
 #   <prefix>/share/retarget/plot/                        matplotlib scripts of tools/plot/
 #   <prefix>/share/retarget/security/                    retarget-security.sh (`retarget security`)
@@ -33,7 +34,7 @@ endif()
 
 set(RETARGET_INSTALL_PROCESS_DIR ${CMAKE_INSTALL_LIBEXECDIR}/retarget)
 install(TARGETS retarget RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(TARGETS plant_sim planner executor RUNTIME DESTINATION ${RETARGET_INSTALL_PROCESS_DIR})
+install(TARGETS plant_sim planner executor retarget-dds RUNTIME DESTINATION ${RETARGET_INSTALL_PROCESS_DIR})
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/retarget/config)
 install(PROGRAMS ${CMAKE_SOURCE_DIR}/tools/plot/plot_telemetry.py ${CMAKE_SOURCE_DIR}/tools/plot/paper_figures.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/retarget/plot)

@@ -18,21 +18,26 @@ if(NOT RETARGET_UNIT_ONLY AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/security/CMakeL
   add_subdirectory(security)
 endif()
 
+# `retarget`: the offline commands, linked without DDS; the DDS commands (dds_commands.hpp)
+# are handed by exec to `retarget-dds`, built beside it (retarget_main.cpp).
 add_executable(retarget retarget_main.cpp)
-target_link_libraries(retarget PRIVATE CLI11::CLI11 retarget_cli_common)
+target_link_libraries(retarget PRIVATE CLI11::CLI11 retarget_cli_common retarget_config)
+target_compile_definitions(retarget PRIVATE RETARGET_FRONT=1)
 if(TARGET retarget_cli_offline)
   target_link_libraries(retarget PRIVATE retarget_cli_offline)
   target_compile_definitions(retarget PRIVATE RETARGET_HAVE_OFFLINE_COMMANDS=1)
 endif()
-if(TARGET retarget_cli_security)
-  target_link_libraries(retarget PRIVATE retarget_cli_security)
-  target_compile_definitions(retarget PRIVATE RETARGET_HAVE_SECURITY_COMMANDS=1)
-endif()
 if(TARGET retarget_cli_online)
-  target_link_libraries(retarget PRIVATE retarget_cli_online)
-  target_compile_definitions(retarget PRIVATE RETARGET_HAVE_ONLINE_COMMANDS=1)
-  # `retarget up` starts these.
-  add_dependencies(retarget plant_sim planner executor)
+  add_executable(retarget-dds retarget_main.cpp)
+  target_link_libraries(retarget-dds PRIVATE CLI11::CLI11 retarget_cli_common retarget_cli_online)
+  target_compile_definitions(retarget-dds PRIVATE RETARGET_HAVE_ONLINE_COMMANDS=1)
+  if(TARGET retarget_cli_security)
+    target_link_libraries(retarget-dds PRIVATE retarget_cli_security)
+    target_compile_definitions(retarget-dds PRIVATE RETARGET_HAVE_SECURITY_COMMANDS=1)
+  endif()
+  # `retarget up` starts these; every DDS command of `retarget` runs retarget-dds.
+  add_dependencies(retarget-dds plant_sim planner executor)
+  add_dependencies(retarget retarget-dds)
 endif()
 
 if(BUILD_TESTING AND TARGET retarget_cli_online)
@@ -43,6 +48,10 @@ if(BUILD_TESTING AND TARGET retarget_cli_online)
   add_test(NAME tools.plot_loop COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/plot/plot_telemetry_test.py)
   set_tests_properties(tools.plot_loop PROPERTIES TIMEOUT 120
                        ENVIRONMENT "RETARGET_BIN=$<TARGET_FILE:retarget>")
+  # `retarget` without Fast DDS, handing the DDS commands to retarget-dds (issue 8).
+  add_test(NAME tools.front COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/front_test.sh $<TARGET_FILE:retarget>
+                                    $<TARGET_FILE:retarget-dds>)
+  set_tests_properties(tools.front PROPERTIES LABELS unit TIMEOUT 60)
   # The exit-code table of every subcommand, the `retarget` binary run as a child process.
   include(RetargetTesting)
   retarget_add_integration_test(tools.exit_codes

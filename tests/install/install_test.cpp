@@ -83,7 +83,8 @@ TEST(Install, RunsFromARelocatedPrefixWithoutTheSourceTree) {
 
   const std::vector<std::string> binaries = {prefix + "/bin/retarget", prefix + "/libexec/retarget/plant_sim",
                                              prefix + "/libexec/retarget/planner",
-                                             prefix + "/libexec/retarget/executor"};
+                                             prefix + "/libexec/retarget/executor",
+                                             prefix + "/libexec/retarget/retarget-dds"};
   for (const std::string& binary : binaries) {
     ASSERT_TRUE(fs::is_regular_file(binary)) << binary << " not installed";
     const std::string stripped = home + "/" + fs::path(binary).filename().string() + ".stripped";

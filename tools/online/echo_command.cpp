@@ -1,4 +1,5 @@
 // retarget echo: print messages of one topic as they arrive (like `ros2 topic echo`).
+#include "dds_commands.hpp"
 #include "exit_codes.hpp"
 #include "online_common.hpp"
 #include "online_commands.hpp"
@@ -57,7 +58,7 @@ int Echo(const EchoArgs& args) {
 
 void AddEchoCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<EchoArgs>();
-  CLI::App* cmd = app.add_subcommand("echo", "print telemetry, status or schedule messages as they arrive");
+  CLI::App* cmd = app.add_subcommand("echo", retarget::tools::DdsCommandDescription("echo"));
   args->bus.AddTo(cmd);
   cmd->add_option("topic", args->topic, "telemetry, status or schedule")
       ->required()

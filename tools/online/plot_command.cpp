@@ -1,4 +1,5 @@
 // retarget plot: draw a CSV written by `retarget record` with Debian's matplotlib.
+#include "dds_commands.hpp"
 #include "exit_codes.hpp"
 #include "online_common.hpp"
 #include "online_commands.hpp"
@@ -66,7 +67,7 @@ int RunPlot(const PlotArgs& args) {
 void AddPlotCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<PlotArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "plot", "plot a recorded CSV: controls, states, pointing error; re-plans and identifications marked");
+      "plot", retarget::tools::DdsCommandDescription("plot"));
   cmd->add_option("csv", args->csv, "CSV written by `retarget record`")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", args->out, "PNG file to write")->required();
   cmd->add_option("--vehicle", args->vehicle, "vehicle to plot (default: the first recorded)")

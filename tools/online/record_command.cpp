@@ -17,6 +17,7 @@
 //                        before any telemetry
 //   identified           1: the executor's status carries an identified vehicle; 0: none
 //   id_I1..id_I4, id_T1, id_T2, id_relative_std, id_windows: that vehicle (empty when none)
+#include "dds_commands.hpp"
 #include "exit_codes.hpp"
 #include "online_common.hpp"
 #include "online_commands.hpp"
@@ -156,7 +157,7 @@ int RunRecord(const RecordArgs& args) {
 
 void AddRecordCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<RecordArgs>();
-  CLI::App* cmd = app.add_subcommand("record", "record telemetry, commands, schedules and status to CSV");
+  CLI::App* cmd = app.add_subcommand("record", retarget::tools::DdsCommandDescription("record"));
   args->bus.AddTo(cmd);
   cmd->add_option("--out", args->out, "CSV file to write")->required();
   cmd->add_option("--vehicle", args->vehicle, "only this vehicle")->check(VehicleIdValidator());

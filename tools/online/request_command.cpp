@@ -1,5 +1,6 @@
 // retarget request: send one retarget request and (with --wait) follow it to the end; with a
 // list of vehicles or --all, one request per vehicle from one process (request_fleet.cpp).
+#include "dds_commands.hpp"
 #include "exit_codes.hpp"
 #include "online_common.hpp"
 #include "online_commands.hpp"
@@ -199,7 +200,7 @@ int RunRequest(const RequestArgs& args) {
 
 void AddRequestCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<RequestArgs>();
-  CLI::App* cmd = app.add_subcommand("request", "send a retarget request to the planner (one vehicle, several, or a fleet)");
+  CLI::App* cmd = app.add_subcommand("request", retarget::tools::DdsCommandDescription("request"));
   args->bus.AddTo(cmd);
   CLI::Option* vehicle =
       cmd->add_option("--vehicle", args->vehicles,
@@ -250,7 +251,7 @@ void AddStopCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<RequestArgs>();
   args->stop = true;
   CLI::App* cmd = app.add_subcommand(
-      "stop", "brake a vehicle to rest in minimum time (angles free), preempting what it is doing");
+      "stop", retarget::tools::DdsCommandDescription("stop"));
   args->bus.AddTo(cmd);
   cmd->add_option("--vehicle", args->vehicles, "vehicle id, e.g. sc-c; or a comma-separated list")
       ->delimiter(',')

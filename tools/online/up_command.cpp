@@ -1,5 +1,6 @@
 // retarget up: start planner, executor and plant_sim on one domain, show their readiness,
 // forward their output with a prefix, and stop all of them (by pid) on Ctrl-C or SIGTERM.
+#include "dds_commands.hpp"
 #include "exit_codes.hpp"
 #include "online_common.hpp"
 #include "online_commands.hpp"
@@ -231,7 +232,7 @@ int RunUp(const UpArgs& args) {
 
 void AddUpCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<UpArgs>();
-  CLI::App* cmd = app.add_subcommand("up", "start planner, executor and plant_sim (or --only some); Ctrl-C stops them");
+  CLI::App* cmd = app.add_subcommand("up", retarget::tools::DdsCommandDescription("up"));
   args->bus.AddTo(cmd);
   cmd->add_option("--real-time-factor", args->real_time_factor,
                   "simulation speed over wall time (default: plant_sim.yaml)")

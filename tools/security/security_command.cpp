@@ -6,6 +6,7 @@
 //   check DIR         check every identity's files as the processes do before they start
 // The first four run tools/security/retarget-security.sh (OpenSSL); `check` is
 // retarget::dds::CheckSecurityFiles, the check every participant makes.
+#include "dds_commands.hpp"
 #include "security_command.hpp"
 
 #include "exit_codes.hpp"
@@ -101,7 +102,7 @@ int RunCheck(const SecurityArgs& args) {
 void AddSecurityCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<SecurityArgs>();
   CLI::App* security = app.add_subcommand(
-      "security", "DDS Security: make the PKI (CAs, identities, governance, permissions), check it (docs/SECURITY.md)");
+      "security", retarget::tools::DdsCommandDescription("security"));
   security->require_subcommand(1);
 
   CLI::App* init = security->add_subcommand(
