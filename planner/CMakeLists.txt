@@ -7,6 +7,14 @@ add_library(retarget_planner
   src/shooting.cpp
   src/solver.cpp
   src/planner.cpp
+  src/frame.cpp
+  src/closed_form.cpp
+  src/warm_start_cache.cpp
+  src/cold_search.cpp
+  src/verify.cpp
+  src/summary.cpp
+  src/plausibility.cpp
+  src/fallbacks.cpp
   src/from_switching_times.cpp
   src/momentum_bound.cpp
   src/stop.cpp

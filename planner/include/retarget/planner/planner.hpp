@@ -17,36 +17,48 @@
 // by the same shooting code as C and D. Models C and D are solved as the two-point
 // boundary-value problem of Sec. III: state and costate equations (5)-(8), (14); bang-bang
 // controls from the switching functions (16)-(18), switching times found by event location
-// on the dense output of an 8th-order Runge-Kutta integrator (DOP853). The search, in order:
-//   1. the extremal of the linearised problem (mass matrix frozen at x(0)) as a guess, with
-//      its own control structure, solved by Newton on the structure-fixed shooting system
-//      (unknowns: lambda(0), the switching times, t_f; equations: (11), (12), (22), H(0) = 0
-//      and H_ui = 0 at each switch), the structure repaired from the zeros of the switching
-//      functions until the controls agree with (18); if that fails, "states first, costates
-//      second" (the terminal conditions by the switching times alone, then lambda(0) from
-//      linear equations);
-//   2. Newton on the event-located shooting map from the linearised costates;
-//   3. the minimizing-boundary-condition method of Sec. IV (NLopt LD_SLSQP: min H(0)^2 s.t.
-//      (26), then s.t. (26) and (22)), its iterate polished by Newton (with
-//      PlannerOptions::minimizing_boundary_condition_first this runs first, as in the paper);
-//   4. continuation in Psi from a small turn (and, from a moving state, in the initial rates);
-//   5. model C with shoulder momentum, when no plausible extremal was found: the schedules
-//      with u1 held against the shoulder's momentum p1 (detail::SearchPointingAtMomentumBound,
-//      planner/src/momentum_bound.hpp). One that points at the target at rest in |p1(0)| / T1,
-//      the least time in which any control stops p1, is minimal outright; u2 is singular there
-//      (not unique), so no costate is verified (PlanSummary::at_momentum_bound);
-//   6. when still no plausible extremal was found, or a cold solve from a moving state is
-//      slower than the independent switching-time structure search
-//      (PlannerOptions::compare_moving_solves): the search's schedules, fastest first, as
-//      guesses of structure, switching times and lambda(0) from its KKT multipliers
-//      (detail::GuessesFromStructureSearch, planner/src/from_switching_times.hpp).
-// Every extremal found is polished at the final tolerance, its arcs shorter than
-// PlannerOptions::min_segment_duration merged (the rule at PlanSummary::segments), and
-// verified (residuals, |H| along the trajectory, signs of the switching functions, pointing
-// at the target); the fastest verified one is returned, and one far slower than the
-// linearised estimate is refused.
-// Warm starts reuse the cache: a neighbouring target's solution, or, when the initial state
-// lies on a cached plan (re-planning), the costates of that plan at that point.
+// on the dense output of an 8th-order Runge-Kutta integrator (DOP853). Solve runs a pipeline
+// (planner/src/pipeline.hpp; each stage in its own file, functions in namespace detail):
+//   validate      PlanningProblem::IsValid, PlannerOptions::IsValid; a stop goes to SolveStop
+//   frame         MakeFrame: shoulder angle shifted to 0, mirrored so that the turn is >= 0
+//   A, B          OneAxisCandidates: the closed form, checked by ColdSearch from its own turn
+//   warm          WarmCandidates: when the initial state lies on a cached plan (re-planning),
+//                 that plan's costates there (TailGuess); else a cached neighbour's solution
+//   cold          ColdSearch, when no warm candidate is plausible, for each turn direction:
+//                 1. the extremal of the linearised problem (mass matrix frozen at x(0)) as a
+//                    guess with its own control structure, solved by Newton on the
+//                    structure-fixed shooting system (unknowns: lambda(0), the switching times,
+//                    t_f; equations: (11), (12), (22), H(0) = 0 and H_ui = 0 at each switch),
+//                    the structure repaired from the zeros of the switching functions until the
+//                    controls agree with (18); if that fails, "states first, costates second"
+//                    (SolveFromStructuredGuess, SolveStatesThenCostates);
+//                 2. Newton on the event-located shooting map from the linearised costates;
+//                 3. the minimizing-boundary-condition method of Sec. IV (NLopt LD_SLSQP: min
+//                    H(0)^2 s.t. (26), then s.t. (26) and (22)), polished by Newton (with
+//                    PlannerOptions::minimizing_boundary_condition_first it runs first, as in
+//                    the paper) (2 and 3: SolveFromGuess);
+//                 4. continuation in Psi from a small turn and, from a moving state, in the
+//                    initial rates (Continue);
+//   fallbacks     when no plausible extremal was found, or (PlannerOptions::
+//                 compare_moving_solves) a cold solve from a moving state is slower than the
+//                 independent switching-time structure search:
+//                 5. model C with shoulder momentum (MomentumBoundCandidate): the schedules
+//                    with u1 held against the shoulder's momentum p1. One that points at the
+//                    target at rest in |p1(0)| / T1, the least time in which any control stops
+//                    p1, is minimal outright; u2 is singular there, so no costate is verified
+//                    (PlanSummary::at_momentum_bound; momentum_bound.hpp);
+//                 6. the structure search's schedules, fastest first, as guesses of
+//                    structure, switching times and lambda(0) from its KKT multipliers
+//                    (StructureSearchCandidates; from_switching_times.hpp);
+//   verify        Verify, for every candidate where it is made: polished at the final
+//                 tolerance, arcs shorter than PlannerOptions::min_segment_duration merged
+//                 (the rule at PlanSummary::segments), residuals, |H| along the trajectory,
+//                 signs of the switching functions, pointing at the target
+//   select        SelectBest: the fastest verified candidate
+//   plausibility  Plausibility::Judge: an answer far slower than the linearised estimate, or
+//                 slower than the structure search, is not returned as optimal
+//   summary       FillSummary: back in the original frame
+//   cache         CacheEntryOf, WarmStartCache::Insert (models C and D)
 //
 // Known limitations (measured, see the tests and docs/PLANNER_CONVERGENCE.md): within ~1e-4
 // deg of an angle where the control structure changes (a pair of switches born from a

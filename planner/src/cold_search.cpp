@@ -1,0 +1,130 @@
+// The cold search of the pointing problem (pipeline.hpp).
+#include "pipeline.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace retarget::planner::detail {
+
+using core::Model;
+
+bool IsChattering(const std::string& why) { return why.find("singular arc") != std::string::npos; }
+
+std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o,
+                                 const SearchSettings& settings, WorkCounters* counters,
+                                 const Deadline& deadline, std::string* failures) {
+  std::vector<Verified> found;
+  const ShootingProblem& P = frame.canonical;
+  const bool at_rest = AtRest(P.initial_state);
+  std::vector<double> turns{frame.turn};
+  if (o.search_all_candidates && (std::abs(frame.turn) > 150.0 * kPi / 180.0 || !at_rest)) {
+    turns.push_back(frame.turn - std::copysign(2.0 * kPi, frame.turn));  // the other way round
+  }
+  auto note = [&](const std::string& what) {
+    if (!failures->empty()) *failures += "; ";
+    *failures += what;
+  };
+  auto accept = [&](Extremal e) {
+    std::string why;
+    if (!detail::Polish(P, settings, counters, deadline, &e, &why)) {
+      note("polish: " + why);
+      return false;
+    }
+    found.push_back(Verify(P, e, o));
+    return true;
+  };
+  // Solves problem_at(0) directly (rest, small turn) for continuation starts.
+  auto direct = [&](const ShootingProblem& problem, double turn, Extremal* e, std::string* why) {
+    Costate l0;
+    double tf;
+    detail::LinearGuess(problem, turn, &l0, &tf);
+    return detail::SolveFromGuess(problem, l0, tf, settings, counters, deadline, e, why);
+  };
+
+  const bool two_axis = P.vehicle.model == Model::C || P.vehicle.model == Model::D;
+  for (double turn : turns) {
+    if (deadline.Expired()) break;
+    Extremal e;
+    std::string why;
+    // Models C and D: the extremals of the linearised problem, each with its own structure
+    // (from rest one; with initial rates possibly two sign patterns, both tried).
+    bool solved_here = false;
+    // (With minimizing_boundary_condition_first the paper's method runs first instead.)
+    if (two_axis && !o.minimizing_boundary_condition_first) {
+      for (const detail::Guess& linear : detail::LinearExtremalGuesses(P, turn)) {
+        // From rest the linearised extremal alone; with initial rates also its variants
+        // with a short extra first arc.
+        const std::vector<detail::Guess> variants =
+            at_rest ? std::vector<detail::Guess>{linear}
+                    : detail::StructureVariants(linear, P.vehicle.model);
+        for (const detail::Guess& g : variants) {
+          if (deadline.Expired()) break;
+          std::string reason;
+          if (detail::SolveFromStructuredGuess(P, g, settings, counters, deadline, &e, &reason)) {
+            solved_here = accept(e) || solved_here;
+          } else {
+            note("linearised extremal: " + reason);
+          }
+        }
+        if (at_rest && solved_here) break;
+      }
+    }
+    if (solved_here) continue;
+    if (direct(P, turn, &e, &why)) {
+      accept(e);
+      continue;
+    }
+    note("turn " + Num(turn * 180.0 / kPi, 4) + " deg from the linear guess: " + why);
+    if (IsChattering(why) || deadline.Expired()) continue;
+
+    // Continuation from rest and a small turn.
+    ShootingProblem rest = P;
+    rest.initial_state(1) = 0.0;
+    rest.initial_state(3) = 0.0;
+    const double small = std::copysign(std::min(std::abs(turn), 20.0 * kPi / 180.0), turn);
+    auto rest_at = [&](double s) {
+      ShootingProblem q = rest;
+      q.target.angle_rad = P.target.angle_rad + (small - turn) * (1.0 - s);
+      return q;
+    };
+    auto turn_at = [&](double s) { return small + s * (turn - small); };
+    Extremal start;
+    std::string start_why;
+    if (!direct(rest_at(0.0), small, &start, &start_why)) {
+      note("continuation start: " + start_why);
+      continue;
+    }
+    start.origin = "small-turn start";
+    Extremal rest_solution;
+    if (std::abs(small - turn) > 0.0) {
+      if (!detail::Continue(rest_at, turn_at, start, settings, counters, deadline, &rest_solution,
+                            &why)) {
+        note("continuation in Psi: " + why);
+        continue;
+      }
+    } else {
+      rest_solution = start;
+    }
+    if (at_rest) {
+      accept(rest_solution);
+      continue;
+    }
+    // Homotopy in the initial rates, from rest to the given state.
+    auto moving_at = [&](double s) {
+      ShootingProblem q = P;
+      q.initial_state(1) = s * P.initial_state(1);
+      q.initial_state(3) = s * P.initial_state(3);
+      return q;
+    };
+    auto constant_turn = [&](double) { return turn; };
+    if (detail::Continue(moving_at, constant_turn, rest_solution, settings, counters, deadline, &e,
+                         &why)) {
+      accept(e);
+    } else {
+      note("continuation in the initial rates: " + why);
+    }
+  }
+  return found;
+}
+
+}  // namespace retarget::planner::detail
