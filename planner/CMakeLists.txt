@@ -39,7 +39,8 @@ if(BUILD_TESTING)
   add_executable(retarget_starting_states_test tests/starting_states_test.cpp)
   target_link_libraries(retarget_starting_states_test PRIVATE retarget_planner GTest::gtest_main)
   add_test(NAME planner.starting_states COMMAND retarget_starting_states_test)
-  set_tests_properties(planner.starting_states PROPERTIES LABELS unit TIMEOUT 600)
+  # Under AddressSanitizer (CI's second pass) about 4.5 minutes alone.
+  set_tests_properties(planner.starting_states PROPERTIES LABELS unit TIMEOUT 900)
 
   add_executable(retarget_sto_test tests/switching_time_optimizer_test.cpp)
   target_link_libraries(retarget_sto_test PRIVATE retarget_planner GTest::gtest_main)
@@ -60,6 +61,18 @@ if(RETARGET_BENCHMARKS)
   # Convergence and speed, cold and warm (a bench program printing figures, not a test).
   add_executable(retarget_bench_planner bench/planner_bench.cpp)
   target_link_libraries(retarget_bench_planner PRIVATE retarget_planner CLI11::CLI11)
+  # The direct-transcription IPOPT baseline (issue 8), only where Debian's
+  # coinor-libipopt-dev is installed (scripts/install-deps.sh --with-ipopt): a benchmark-only dependency.
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(IPOPT QUIET IMPORTED_TARGET ipopt)
+  endif()
+  if(IPOPT_FOUND)
+    add_executable(retarget_bench_ipopt_baseline bench/ipopt_baseline.cpp)
+    target_link_libraries(retarget_bench_ipopt_baseline PRIVATE retarget_planner CLI11::CLI11 PkgConfig::IPOPT)
+  else()
+    message(STATUS "IPOPT not found: retarget_bench_ipopt_baseline not built (scripts/install-deps.sh --with-ipopt installs it)")
+  endif()
 endif()
 
 if(NOT RETARGET_UNIT_ONLY AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node/CMakeLists.txt)

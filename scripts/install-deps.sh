@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package the project needs. Idempotent: packages already
 # present are skipped, so a second run does nothing but check. Must run as root.
+#   --with-ipopt   also coinor-libipopt-dev, for the benchmark-only IPOPT baseline
+#                  (retarget_bench_ipopt_baseline; re-run cmake after installing it)
 set -euo pipefail
 
 packages=(
@@ -14,6 +16,12 @@ packages=(
   iproute2 nftables faketime dpkg-dev binutils
   clang libclang-rt-14-dev
 )
+for arg in "$@"; do
+  case "$arg" in
+    --with-ipopt) packages+=(coinor-libipopt-dev) ;;
+    *) echo "install-deps: unknown option $arg (known: --with-ipopt)" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${packages[@]}"; do

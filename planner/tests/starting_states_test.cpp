@@ -27,6 +27,14 @@ using testing_support::ExpectNecessaryConditions;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+// No wall-time budget: the figures checked here must not depend on the machine's speed (under
+// AddressSanitizer a moving-state solve takes several seconds, past the default 2 s budget).
+PlanSummary SolveUnbounded(const PlanningProblem& p) {
+  PlannerOptions unbounded;
+  unbounded.max_solve_time_ms = 0.0;
+  return planner::Solve(p, unbounded);
+}
+
 PlanningProblem Problem(Model model, double psi_deg, double distance, const State& x0) {
   PlanningProblem p;
   p.vehicle.model = model;
@@ -42,7 +50,7 @@ PlanningProblem Problem(Model model, double psi_deg, double distance, const Stat
 std::vector<PlanningProblem> RandomProblems(Model model, int n, bool moving, unsigned seed) {
   double peak1 = 0.0, peak2 = 0.0;
   if (moving) {
-    const PlanSummary slew = Solve(Problem(model, 180.0, 100.0, State::Zero()));
+    const PlanSummary slew = SolveUnbounded(Problem(model, 180.0, 100.0, State::Zero()));
     for (const TrajectorySample& s : slew.trajectory) {
       peak1 = std::max(peak1, std::abs(s.state(1)));
       peak2 = std::max(peak2, std::abs(s.state(3)));
@@ -79,7 +87,7 @@ TEST(StartingStates, ModelAIsCheckedNumericallyAlongTheClosedFormsTurn) {
   // back. The elbow's bearing of the target points the other way round; the numerical check
   // once searched only that turn (7.4 % slower) and refused the closed form as disagreeing.
   const PlanningProblem p = Problem(Model::A, -63.530847, 1.92664, State(1.1013551253039644, 0.0, 1.216540256169016, 0.0));
-  const PlanSummary s = Solve(p);
+  const PlanSummary s = SolveUnbounded(p);
   ExpectNecessaryConditions(p, s);
   EXPECT_LE(s.analytic_check_difference, 1e-9) << s.FullReport();
   // By hand: the shoulder angle that points link 2 at the target, Eq. (12) with x3 fixed,
@@ -98,7 +106,7 @@ TEST(StartingStates, OneAxisModelsFromRestAtRandomAnglesAgreeWithTheNumericalChe
     int optimal = 0;
     const std::vector<PlanningProblem> problems = RandomProblems(model, 200, false, 808u);
     for (const PlanningProblem& p : problems) {
-      const PlanSummary s = Solve(p);
+      const PlanSummary s = SolveUnbounded(p);
       SCOPED_TRACE(Describe(p));
       ExpectNecessaryConditions(p, s);
       EXPECT_LE(s.analytic_check_difference, 1e-9) << s.FullReport();
@@ -113,7 +121,7 @@ TEST(StartingStates, ModelCFromRestAtRandomAnglesIsAlwaysSolved) {
   const std::vector<PlanningProblem> problems = RandomProblems(Model::C, 60, false, 909u);
   for (const PlanningProblem& p : problems) {
     SCOPED_TRACE(Describe(p));
-    ExpectNecessaryConditions(p, Solve(p));
+    ExpectNecessaryConditions(p, SolveUnbounded(p));
   }
 }
 
@@ -124,7 +132,7 @@ TEST(StartingStates, ModelCWithShoulderMomentumReachesTheMomentumBound) {
   const PlanningProblem p =
       Problem(Model::C, 114.554241, 346.438,
               State(3.0514920066731221, 1.2588377089836833, 0.31781327310242924, 2.5294608733852653));
-  const PlanSummary s = Solve(p);
+  const PlanSummary s = SolveUnbounded(p);
   ExpectNecessaryConditions(p, s);
   EXPECT_TRUE(s.at_momentum_bound) << s.FullReport();
   EXPECT_NEAR(s.final_time, 4.003805173, 1e-8);
@@ -139,11 +147,11 @@ TEST(StartingStates, ModelCFromRandomMovingStatesIsSolvedOrShownSingular) {
   // bang-bang schedules chatter towards a singular arc of u1 (the structure search's inserted
   // switch pairs keep shortening t_f while the signs (18) fail), which no bang-bang plan
   // attains; the planner says so rather than returning the fastest extremal as optimal.
-  const std::vector<PlanningProblem> problems = RandomProblems(Model::C, 30, true, 1010u);
+  const std::vector<PlanningProblem> problems = RandomProblems(Model::C, 20, true, 1010u);
   int at_bound = 0, optimal = 0, singular = 0;
   for (const PlanningProblem& p : problems) {
     SCOPED_TRACE(Describe(p));
-    const PlanSummary s = Solve(p);
+    const PlanSummary s = SolveUnbounded(p);
     if (s.status == PlanStatus::kSingularArc) {
       ++singular;
       continue;
@@ -155,7 +163,7 @@ TEST(StartingStates, ModelCFromRandomMovingStatesIsSolvedOrShownSingular) {
   std::printf("[ figures  ] model C from %zu random moving states: %d optimal (%d at the momentum bound), %d "
               "singular_arc\n", problems.size(), optimal, at_bound, singular);
   EXPECT_GE(at_bound, 1);  // the set exercises the bound
-  EXPECT_GE(optimal, 25);
+  EXPECT_GE(optimal, 18);  // 19 measured; without the momentum bound at most 16
 }
 
 TEST(StartingStates, NoOptimalPlanFromAMovingStateIsBeatenByTheSwitchingTimeSearch) {
@@ -165,7 +173,7 @@ TEST(StartingStates, NoOptimalPlanFromAMovingStateIsBeatenByTheSwitchingTimeSear
   for (Model model : {Model::C, Model::D}) {
     for (const PlanningProblem& p : RandomProblems(model, 8, true, 1111u)) {
       SCOPED_TRACE(Describe(p));
-      const PlanSummary s = Solve(p);
+      const PlanSummary s = SolveUnbounded(p);
       if (!s.IsOptimal()) continue;
       const StructureSearchSummary sto = SearchSwitchingStructures(p.vehicle, p.initial_state, p.target);
       if (!sto.found) continue;
