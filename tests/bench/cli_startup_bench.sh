@@ -31,7 +31,9 @@ measure() {  # label, command...
     'BEGIN { printf "  %-44s median %7.2f ms   p90 %7.2f ms   max %7.2f ms\n", l, a / 1000, b / 1000, c / 1000 }'
 }
 
-echo "cli_startup_bench: $n runs each, $(nproc) cores"
+echo "cli_startup_bench: $n runs each, $(nproc) cores; each run timed by two date(1) calls, whose"
+echo "cost (and the shell's fork and exec) is the /bin/true row: subtract it"
+measure "/bin/true (the measurement's own cost)" /bin/true
 measure "retarget --help (no DDS)" "$retarget" --help
 measure "retarget-dds --help (Fast DDS loaded)" "$dds" --help
 measure "retarget plan --model C --psi-deg 30" "$retarget" plan --model C --psi-deg 30
