@@ -116,6 +116,25 @@ void Vehicle::Validate() const {
   }
 }
 
+bool IsOneAxis(Model model) { return model == Model::A || model == Model::B; }
+
+bool DrivesControl(Model model, int control) {
+  if (model == Model::A) return control == 0;
+  if (model == Model::B) return control == 1;
+  return control == 0 || control == 1;
+}
+
+int LockedJoint(Model model) {
+  if (model == Model::A) return 2;
+  if (model == Model::B) return 1;
+  return 0;
+}
+
+int LockedRateIndex(Model model) {
+  const int joint = LockedJoint(model);
+  return joint == 0 ? -1 : 2 * joint - 1;
+}
+
 Eigen::Matrix2d MassMatrix(const MassProperties& mass, double theta2) {
   const Terms t = TermsAt(mass, theta2);
   Eigen::Matrix2d M;

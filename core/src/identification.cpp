@@ -14,7 +14,7 @@ InertiaIdentifier::InertiaIdentifier(const Vehicle& model, double window_span)
     : model_(model), flown_(model), window_span_(window_span) {}
 
 int InertiaIdentifier::Parameters() const {
-  return model_.model == Model::A || model_.model == Model::B ? 1 : 4;
+  return IsOneAxis(model_.model) ? 1 : 4;
 }
 
 Control InertiaIdentifier::IntegratedControl(const std::vector<TorqueSegment>& segments, double a, double b) {
@@ -163,13 +163,13 @@ void InertiaIdentifier::AddRows(Window& w) {
 
 void InertiaIdentifier::NoteImpulse(const Window& w) {
   const Control U = IntegratedControl(w.applied, w.ta, w.tb);
-  if (model_.model != Model::B) impulse_(0) += std::abs(U(0));
-  if (model_.model != Model::A) impulse_(1) += std::abs(U(1));
+  if (DrivesControl(model_.model, 0)) impulse_(0) += std::abs(U(0));
+  if (DrivesControl(model_.model, 1)) impulse_(1) += std::abs(U(1));
 }
 
 std::optional<double> InertiaIdentifier::JointResponse(int joint) const {
   if (joint != 1 && joint != 2) return std::nullopt;
-  if ((model_.model == Model::A && joint == 2) || (model_.model == Model::B && joint == 1)) return std::nullopt;
+  if (joint == LockedJoint(model_.model)) return std::nullopt;
   if (impulse_(joint - 1) < kMinTestImpulse) return std::nullopt;
   const int n = Parameters() + 1;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(homogeneous_.topLeftCorner(n, n));

@@ -84,6 +84,35 @@ TEST(Models, ParseAndName) {
   EXPECT_THROW(ParseModel(""), std::invalid_argument);
 }
 
+TEST(Models, TraitsAgreeWithTheDynamics) {
+  // What each model drives and locks (the paper's Sec. II), and the dynamics agree with it:
+  // an undriven control moves nothing, and a locked joint's rate stays zero.
+  EXPECT_TRUE(IsOneAxis(Model::A));
+  EXPECT_TRUE(IsOneAxis(Model::B));
+  EXPECT_FALSE(IsOneAxis(Model::C));
+  EXPECT_FALSE(IsOneAxis(Model::D));
+  EXPECT_EQ(LockedJoint(Model::A), 2);
+  EXPECT_EQ(LockedJoint(Model::B), 1);
+  EXPECT_EQ(LockedJoint(Model::C), 0);
+  EXPECT_EQ(LockedRateIndex(Model::A), 3);
+  EXPECT_EQ(LockedRateIndex(Model::B), 1);
+  EXPECT_EQ(LockedRateIndex(Model::D), -1);
+  for (Model model : {Model::A, Model::B, Model::C, Model::D}) {
+    Vehicle v;
+    v.model = model;
+    const State x(0.3, LockedRateIndex(model) == 1 ? 0.0 : 0.2, 0.7, LockedRateIndex(model) == 3 ? 0.0 : -0.1);
+    for (int control = 0; control < 2; ++control) {
+      Control u = Control::Zero(), du = Control::Zero();
+      du(control) = 1.0;
+      const State change = StateDerivative(v, x, u + du) - StateDerivative(v, x, u);
+      EXPECT_EQ(DrivesControl(model, control), change.norm() > 0.0) << ModelName(model) << " u" << control + 1;
+    }
+    if (LockedRateIndex(model) >= 0) {
+      EXPECT_EQ(StateDerivative(v, x, Control(1.0, 1.0))(LockedRateIndex(model)), 0.0) << ModelName(model);
+    }
+  }
+}
+
 TEST(Dynamics, MatchesPrintedEquations6And8) {
   // Eqs. (6) and (8) transcribed literally, for alpha = 1 and alpha = 0.
   const MassProperties m = MassProperties::Paper();

@@ -16,11 +16,7 @@ using core::Model;
 using core::State;
 using core::Vehicle;
 
-bool Drives(const Vehicle& v, int control) {
-  if (v.model == Model::A) return control == 0;
-  if (v.model == Model::B) return control == 1;
-  return true;
-}
+bool Drives(const Vehicle& v, int control) { return core::DrivesControl(v.model, control); }
 
 // Masks the costate entries of a locked joint (A: elbow, B: shoulder).
 void MaskLocked(const Vehicle& v, Costate* lambda) {

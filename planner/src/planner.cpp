@@ -115,13 +115,12 @@ bool PlanningProblem::IsValid(std::string* error) const {
       return fail(std::string("target: ") + e.what());
     }
   }
-  if (m == Model::A && initial_state(3) != 0.0) {
-    return fail("model A locks the elbow: initial x4 (theta2 rate) must be 0, got " +
-                Num(initial_state(3)));
-  }
-  if (m == Model::B && initial_state(1) != 0.0) {
-    return fail("model B locks the shoulder: initial x2 (theta1 rate) must be 0, got " +
-                Num(initial_state(1)));
+  const int locked = core::LockedRateIndex(m);
+  if (locked >= 0 && initial_state(locked) != 0.0) {
+    const int joint = core::LockedJoint(m);
+    return fail("model " + std::string(core::ModelName(m)) + " locks the " + (joint == 2 ? "elbow" : "shoulder") +
+                ": initial x" + std::to_string(locked + 1) + " (theta" + std::to_string(joint) +
+                " rate) must be 0, got " + Num(initial_state(locked)));
   }
   return true;
 }
@@ -295,7 +294,7 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
   const Frame frame = MakeFrame(problem);
   const ShootingProblem& P = frame.canonical;
   const SearchSettings settings = SettingsFrom(options);
-  const bool one_axis = P.vehicle.model == Model::A || P.vehicle.model == Model::B;
+  const bool one_axis = core::IsOneAxis(P.vehicle.model);
   WorkCounters counters;
   std::vector<Verified> candidates;
   std::string failures;
@@ -461,7 +460,7 @@ std::string PlanSummary::FullReport() const {
     out << "  max |H| " << hamiltonian_max_abs << ", sign violation " << switching_sign_violation
         << ", pointing error " << final_pointing_error_rad << " rad, "
         << (points_at_target ? "points at the target" : "POINTS AWAY") << "\n";
-    if (model == Model::A || model == Model::B) {
+    if (core::IsOneAxis(model)) {
       out << std::defaultfloat << std::setprecision(4) << "  max holding torque / limit "
           << max_holding_torque_ratio << ", numerical check |dt_f|/t_f "
           << std::scientific << std::setprecision(2) << analytic_check_difference << "\n";

@@ -51,7 +51,7 @@ bool NormaliseHamiltonian(const ShootingProblem& problem, Costate* lambda) {
 }
 
 int CostateCount(core::Model model) {
-  return (model == core::Model::A || model == core::Model::B) ? 2 : 4;
+  return core::IsOneAxis(model) ? 2 : 4;
 }
 
 // Which lambda entries are unknowns (A: 0, 1; B: 2, 3; C, D: all).
@@ -363,7 +363,7 @@ std::vector<Guess> StructureVariants(const Guess& guess, core::Model model) {
   std::vector<Guess> out{guess};
   std::vector<int> driven;
   for (int i = 0; i < 2; ++i) {
-    if (!(model == core::Model::A && i == 1) && !(model == core::Model::B && i == 0)) {
+    if (core::DrivesControl(model, i)) {
       driven.push_back(i);
     }
   }

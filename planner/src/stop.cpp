@@ -64,8 +64,8 @@ void FillSegments(const BangBangSchedule& s, Model model, PlanSummary* out) {
     core::TorqueSegment seg;
     seg.start_time = start;
     seg.end_time = end;
-    seg.u1 = model == Model::B ? 0.0 : u(0);
-    seg.u2 = model == Model::A ? 0.0 : u(1);
+    seg.u1 = core::DrivesControl(model, 0) ? u(0) : 0.0;
+    seg.u2 = core::DrivesControl(model, 1) ? u(1) : 0.0;
     out->segments.push_back(seg);
     start = end;
   }
@@ -119,7 +119,7 @@ PlanSummary SolveStop(const PlanningProblem& problem, const PlannerOptions& opti
   BangBangSchedule schedule;
   bool timed_out = false;
   bool refined = false;  // the search inserted switch pairs after a failed sign check and gained
-  if (v.model == Model::A || v.model == Model::B) {
+  if (core::IsOneAxis(v.model)) {
     schedule = OneAxisStop(v, x0);
     out.method = "closed form (one-axis stop)";
   } else {
@@ -211,10 +211,10 @@ PlanSummary SolveStop(const PlanningProblem& problem, const PlannerOptions& opti
   sto.structure = schedule.Structure();
 
   out.final_time = schedule.final_time;
-  out.u1_initial = v.model == Model::B ? 0.0 : schedule.u1.initial_sign;
-  out.u2_initial = v.model == Model::A ? 0.0 : schedule.u2.initial_sign;
-  if (v.model != Model::B) out.u1_switch_times = schedule.u1.switch_times;
-  if (v.model != Model::A) out.u2_switch_times = schedule.u2.switch_times;
+  out.u1_initial = core::DrivesControl(v.model, 0) ? schedule.u1.initial_sign : 0.0;
+  out.u2_initial = core::DrivesControl(v.model, 1) ? schedule.u2.initial_sign : 0.0;
+  if (core::DrivesControl(v.model, 0)) out.u1_switch_times = schedule.u1.switch_times;
+  if (core::DrivesControl(v.model, 1)) out.u2_switch_times = schedule.u2.switch_times;
   FillSegments(schedule, v.model, &out);
 
   // The schedule's own residuals, re-integrated.
@@ -224,8 +224,8 @@ PlanSummary SolveStop(const PlanningProblem& problem, const PlannerOptions& opti
     return finish(PlanStatus::kNotConverged, std::string("stop: propagation of the schedule failed: ") + e.what());
   }
   ++out.integrations;
-  out.residuals.final_rate_1 = v.model == Model::B ? 0.0 : out.predicted_final_state(1);
-  out.residuals.final_rate_2 = v.model == Model::A ? 0.0 : out.predicted_final_state(3);
+  out.residuals.final_rate_1 = core::DrivesControl(v.model, 0) ? out.predicted_final_state(1) : 0.0;
+  out.residuals.final_rate_2 = core::DrivesControl(v.model, 1) ? out.predicted_final_state(3) : 0.0;
 
   // A schedule that meets the momentum bound is minimal whatever the costates
   // say: the shoulder torque is then at its limit throughout and the elbow's control is not
@@ -306,8 +306,8 @@ PlanSummary SolveStop(const PlanningProblem& problem, const PlannerOptions& opti
   const double rate_scale = std::max({1.0, std::abs(x0(1)), std::abs(x0(3))});
   const double extremal_rate = std::max(std::abs(extremal.final_state(1)), std::abs(extremal.final_state(3)));
   const core::Control first = extremal.initial_control;
-  const bool same_first = (v.model == Model::B || first(0) == schedule.u1.initial_sign) &&
-                          (v.model == Model::A || first(1) == schedule.u2.initial_sign);
+  const bool same_first = (!core::DrivesControl(v.model, 0) || first(0) == schedule.u1.initial_sign) &&
+                          (!core::DrivesControl(v.model, 1) || first(1) == schedule.u2.initial_sign);
   if (std::max(std::abs(out.residuals.final_rate_1), std::abs(out.residuals.final_rate_2)) >
       options.boundary_tolerance) {
     return finish(PlanStatus::kNotConverged, "stop: the schedule ends with rates " +

@@ -91,7 +91,7 @@ void FillSummary(const Frame& frame, const Verified& v, const PlannerOptions& o,
   }
   // Holding torque of a locked joint along the trajectory (Eqs. (29), (32)).
   s->max_holding_torque_ratio = 0.0;
-  if (vehicle.model == Model::A || vehicle.model == Model::B) {
+  if (core::IsOneAxis(vehicle.model)) {
     const double limit =
         vehicle.model == Model::A ? vehicle.torque_limit_2 : vehicle.torque_limit_1;
     for (const DensePiece& piece : e.trajectory.pieces) {

@@ -288,8 +288,8 @@ void ComputeSensitivity(const Vehicle& v, const State& x0, int sign1, const doub
 // ---------------------------------------------------------------------------------------
 // Problem helpers.
 
-bool DrivesU1(Model m) { return m != Model::B; }
-bool DrivesU2(Model m) { return m != Model::A; }
+bool DrivesU1(Model m) { return core::DrivesControl(m, 0); }
+bool DrivesU2(Model m) { return core::DrivesControl(m, 1); }
 
 void ValidateSign(int sign, const char* name) {
   if (sign != 1 && sign != -1) {
@@ -322,11 +322,11 @@ void ValidateInitialState(const State& x0, Model model) {
       ThrowInvalid("initial state x" + std::to_string(i + 1) + " is not finite: " + Num(x0(i)));
     }
   }
-  if (model == Model::A && x0(3) != 0.0) {
-    ThrowInvalid("model A locks the elbow: initial elbow rate x4 must be 0, got " + Num(x0(3)));
-  }
-  if (model == Model::B && x0(1) != 0.0) {
-    ThrowInvalid("model B locks the shoulder: initial shoulder rate x2 must be 0, got " + Num(x0(1)));
+  const int locked = core::LockedRateIndex(model);
+  if (locked >= 0 && x0(locked) != 0.0) {
+    const char* joint = core::LockedJoint(model) == 2 ? "elbow" : "shoulder";
+    ThrowInvalid("model " + std::string(core::ModelName(model)) + " locks the " + joint + ": initial " + joint +
+                 " rate x" + std::to_string(locked + 1) + " must be 0, got " + Num(x0(locked)));
   }
 }
 
@@ -1203,7 +1203,7 @@ std::vector<BangBangStructure> DefaultStructures(Model model, core::Manoeuvre ma
       for (int sign2 : {-1, +1}) {
         for (int n1 = 0; n1 <= 2; ++n1) {
           for (int n2 = 0; n2 <= 2; ++n2) {
-            const bool one_axis = model == Model::A || model == Model::B;
+            const bool one_axis = core::IsOneAxis(model);
             if (one_axis ? (n1 != 0 || n2 != 0) : (n1 == 0 && n2 == 0)) continue;
             if (model == Model::A && sign2 != +1) continue;  // u2: the lock's, not a control
             if (model == Model::B && sign1 != +1) continue;
@@ -1217,7 +1217,7 @@ std::vector<BangBangStructure> DefaultStructures(Model model, core::Manoeuvre ma
     }
     return out;
   }
-  if (model == Model::A || model == Model::B) {
+  if (core::IsOneAxis(model)) {
     for (int n = 1; n <= 3; ++n) {
       for (int sign : {+1, -1}) {
         BangBangStructure s;

@@ -13,12 +13,6 @@ using core::Model;
 
 namespace {
 
-bool Drives(Model model, int control) {
-  if (model == Model::A) return control == 0;
-  if (model == Model::B) return control == 1;
-  return true;
-}
-
 // The short-arc rule (MergeShortArcs, planner.hpp) on an extremal's schedule: its switches
 // as the two lists of PlanSummary, merged, and back (at one time u1's switch before u2's).
 // Returns whether the schedule changed (the trajectory is then stale: see the next function).
@@ -129,7 +123,7 @@ Verified Verify(const ShootingProblem& P, const Extremal& candidate, const Plann
   // the sign tolerance, in contiguous stretches.
   double longest_near_zero[2] = {0.0, 0.0};
   for (int i = 0; i < 2; ++i) {
-    if (!Drives(vehicle.model, i) || !(scale(i) > 0.0)) continue;
+    if (!core::DrivesControl(vehicle.model, i) || !(scale(i) > 0.0)) continue;
     double run_start = -1.0;
     for (const Sample& s : samples) {
       const double rel = s.S(i) / scale(i);

@@ -40,6 +40,20 @@ enum class Model {
 
 /// "A".."D".
 std::string_view ModelName(Model model);
+
+// --- Model traits: what each model drives and locks, one function each, so that a new model
+// --- is a change here (plus its dynamics and the planner's closed form or search).
+
+/// Models A and B: one joint driven, the other held by a lock.
+bool IsOneAxis(Model model);
+/// Whether `model` drives control `control` (0: u1, the shoulder; 1: u2, the elbow / link 2):
+/// A only u1, B only u2, C and D both.
+bool DrivesControl(Model model, int control);
+/// The joint a lock holds, paper numbering (1: shoulder, 2: elbow): 2 for A, 1 for B, 0 for C
+/// and D (none). Its angle stays put and its rate must be zero.
+int LockedJoint(Model model);
+/// Index in State of the locked joint's rate (x4 for A, x2 for B); -1 for C and D.
+int LockedRateIndex(Model model);
 /// Parses "A".."D" (case-insensitive). Throws std::invalid_argument naming the text.
 Model ParseModel(std::string_view text);
 
