@@ -42,6 +42,12 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
 constexpr double kPi = 3.14159265358979323846;
+// How long every probe listens, the control probe with the operator's identity and each
+// intruder alike, so that the control shows the window is long enough. 6 s was not always:
+// clean-clone CI (c8c62c7, an idle machine) saw the control hear status and schedules but no
+// telemetry in 6 s, its secure handshake with the plant not yet done (Fast DDS 2.9.1 resends
+// lost handshake messages at doubling intervals: 1, 2, 4, 8 s ...).
+constexpr int kProbeListenS = 20;
 const std::string kRetarget = RETARGET_PROCESS_RETARGET;
 const std::string kProbe = RETARGET_PROCESS_RETARGET_SECURITY_PROBE;
 
@@ -327,7 +333,7 @@ struct Environment {
   }
 
   /// Runs the probe on the system's domain to completion.
-  Outcome Probe(std::vector<std::string> args, int listen_s = 6) const {
+  Outcome Probe(std::vector<std::string> args, int listen_s = kProbeListenS) const {
     std::vector<std::string> argv{kProbe, "--domain-id", std::to_string(domain), "--config", config, "--listen",
                                   std::to_string(listen_s)};
     argv.insert(argv.end(), args.begin(), args.end());
@@ -531,7 +537,7 @@ TEST_F(SecureSystem, AnExpiredPermissionsDocumentIsRefused) {
   // minute under a loaded CI run (Fast DDS 2.9.1 resends lost handshake messages at doubling
   // intervals; clean-clone CI once saw no telemetry within 20 s here).
   EXPECT_TRUE(control.WaitTelemetry("sc-a", -1.0, 150s)) << "control: a valid operator hears the plant\n" << plant.Describe();
-  std::this_thread::sleep_for(6s);  // as long as the other probes listen
+  std::this_thread::sleep_for(std::chrono::seconds(kProbeListenS));  // as long as the other probes listen
   probe.SendSignal(SIGTERM);
   ASSERT_TRUE(probe.WaitForExit(20s)) << probe.Describe();
   const auto counts = ProbeCounts(probe.ReadStdout());
@@ -565,8 +571,9 @@ TEST_F(SecureSystem, ARevokedIdentityIsRefusedByParticipantsThatLoadTheCrl) {
   // intervals; clean-clone CI once saw no telemetry within 20 s here).
   EXPECT_TRUE(control.WaitTelemetry("sc-a", -1.0, 150s)) << "control: a valid operator hears the plant\n" << plant.Describe();
   const Outcome probe = RunToCompletion({kProbe, "--domain-id", std::to_string(domain), "--config", g_env->config,
-                                         "--security", leaver, "--identity", "operator-leaver", "--listen", "6"},
-                                        60s);
+                                         "--security", leaver, "--identity", "operator-leaver", "--listen",
+                                         std::to_string(kProbeListenS)},
+                                        std::chrono::seconds(kProbeListenS + 60));
   ASSERT_EQ(probe.code(), 0) << probe.describe;
   EXPECT_NE(probe.out.find("participant created (secure: operator-leaver)"), std::string::npos) << probe.out;
   EXPECT_EQ(ProbeCounts(probe.out).at("telemetry"), 0) << "a revoked identity read telemetry";
