@@ -28,6 +28,7 @@ if(BUILD_TESTING)
     tests/extremal_test.cpp
     tests/planner_test.cpp
     tests/global_minimum_test.cpp
+    tests/failure_kind_test.cpp
     tests/stop_test.cpp
   )
   target_link_libraries(retarget_planner_test PRIVATE retarget_planner GTest::gtest_main)

@@ -86,7 +86,7 @@ bool ClosedFormExtremal(const ShootingProblem& P, const PlannerOptions& o, Extre
 
 std::vector<Verified> OneAxisCandidates(const Frame& frame, const PlannerOptions& o, const SearchSettings& settings,
                                         WorkCounters* counters, const Deadline& deadline, double* check_difference,
-                                        std::string* failures) {
+                                        Failure* failures) {
   const ShootingProblem& P = frame.canonical;
   std::vector<Verified> candidates;
   Extremal closed;
@@ -94,7 +94,7 @@ std::vector<Verified> OneAxisCandidates(const Frame& frame, const PlannerOptions
   if (ClosedFormExtremal(P, o, &closed, &slew)) {
     candidates.push_back(Verify(P, closed, o));
   } else {
-    *failures = "closed form: integration of the closed-form plan failed";
+    failures->Add(FailureKind::kNumerical, "closed form: integration of the closed-form plan failed");
   }
   if (!o.check_analytic_numerically) return candidates;
   // The numerical search starts from the closed form's turn of the driven joint (model A
@@ -103,7 +103,7 @@ std::vector<Verified> OneAxisCandidates(const Frame& frame, const PlannerOptions
   Frame check = frame;
   const int driven = (P.vehicle.model == Model::A) ? 0 : 2;
   if (std::isfinite(slew.final_time)) check.turn = slew.final_angle_rad - P.initial_state(driven);
-  std::string why;
+  Failure why;
   const std::vector<Verified> numeric = ColdSearch(check, o, settings, counters, deadline, &why);
   double best = std::numeric_limits<double>::infinity();
   for (const Verified& n : numeric) {
@@ -113,7 +113,7 @@ std::vector<Verified> OneAxisCandidates(const Frame& frame, const PlannerOptions
   if (!candidates.empty() && candidates[0].status == PlanStatus::kOptimal && !(*check_difference <= 1e-6)) {
     candidates[0].status = PlanStatus::kConditionsViolated;
     candidates[0].message = "the numerical solution disagrees with the closed form: relative t_f difference " +
-                            Num(*check_difference, 3) + (why.empty() ? "" : " (" + why + ")");
+                            Num(*check_difference, 3) + (why.text.empty() ? "" : " (" + why.text + ")");
   }
   return candidates;
 }

@@ -8,11 +8,9 @@ namespace retarget::planner::detail {
 
 using core::Model;
 
-bool IsChattering(const std::string& why) { return why.find("singular arc") != std::string::npos; }
-
 std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o,
                                  const SearchSettings& settings, WorkCounters* counters,
-                                 const Deadline& deadline, std::string* failures) {
+                                 const Deadline& deadline, Failure* failures) {
   std::vector<Verified> found;
   const ShootingProblem& P = frame.canonical;
   const bool at_rest = AtRest(P.initial_state);
@@ -20,21 +18,17 @@ std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o,
   if (o.search_all_candidates && (std::abs(frame.turn) > 150.0 * kPi / 180.0 || !at_rest)) {
     turns.push_back(frame.turn - std::copysign(2.0 * kPi, frame.turn));  // the other way round
   }
-  auto note = [&](const std::string& what) {
-    if (!failures->empty()) *failures += "; ";
-    *failures += what;
-  };
   auto accept = [&](Extremal e) {
-    std::string why;
+    Failure why;
     if (!detail::Polish(P, settings, counters, deadline, &e, &why)) {
-      note("polish: " + why);
+      failures->Add("polish: ", why);
       return false;
     }
     found.push_back(Verify(P, e, o));
     return true;
   };
   // Solves problem_at(0) directly (rest, small turn) for continuation starts.
-  auto direct = [&](const ShootingProblem& problem, double turn, Extremal* e, std::string* why) {
+  auto direct = [&](const ShootingProblem& problem, double turn, Extremal* e, Failure* why) {
     Costate l0;
     double tf;
     detail::LinearGuess(problem, turn, &l0, &tf);
@@ -45,7 +39,7 @@ std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o,
   for (double turn : turns) {
     if (deadline.Expired()) break;
     Extremal e;
-    std::string why;
+    Failure why;
     // Models C and D: the extremals of the linearised problem, each with its own structure
     // (from rest one; with initial rates possibly two sign patterns, both tried).
     bool solved_here = false;
@@ -59,11 +53,11 @@ std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o,
                     : detail::StructureVariants(linear, P.vehicle.model);
         for (const detail::Guess& g : variants) {
           if (deadline.Expired()) break;
-          std::string reason;
+          Failure reason;
           if (detail::SolveFromStructuredGuess(P, g, settings, counters, deadline, &e, &reason)) {
             solved_here = accept(e) || solved_here;
           } else {
-            note("linearised extremal: " + reason);
+            failures->Add("linearised extremal: ", reason);
           }
         }
         if (at_rest && solved_here) break;
@@ -74,8 +68,8 @@ std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o,
       accept(e);
       continue;
     }
-    note("turn " + Num(turn * 180.0 / kPi, 4) + " deg from the linear guess: " + why);
-    if (IsChattering(why) || deadline.Expired()) continue;
+    failures->Add("turn " + Num(turn * 180.0 / kPi, 4) + " deg from the linear guess: ", why);
+    if (why.SingularArc() || deadline.Expired()) continue;
 
     // Continuation from rest and a small turn.
     ShootingProblem rest = P;
@@ -89,9 +83,9 @@ std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o,
     };
     auto turn_at = [&](double s) { return small + s * (turn - small); };
     Extremal start;
-    std::string start_why;
+    Failure start_why;
     if (!direct(rest_at(0.0), small, &start, &start_why)) {
-      note("continuation start: " + start_why);
+      failures->Add("continuation start: ", start_why);
       continue;
     }
     start.origin = "small-turn start";
@@ -99,7 +93,7 @@ std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o,
     if (std::abs(small - turn) > 0.0) {
       if (!detail::Continue(rest_at, turn_at, start, settings, counters, deadline, &rest_solution,
                             &why)) {
-        note("continuation in Psi: " + why);
+        failures->Add("continuation in Psi: ", why);
         continue;
       }
     } else {
@@ -121,7 +115,7 @@ std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o,
                          &why)) {
       accept(e);
     } else {
-      note("continuation in the initial rates: " + why);
+      failures->Add("continuation in the initial rates: ", why);
     }
   }
   return found;

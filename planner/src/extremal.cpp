@@ -249,10 +249,12 @@ ExtremalTrajectory IntegrateExtremal(const Vehicle& v, const State& x0, const Co
   out.final_time = final_time;
   if (!(std::isfinite(final_time) && final_time > 0.0)) {
     out.failure = "final time must be finite and > 0";
+    out.failure_kind = FailureKind::kNumerical;
     return out;
   }
   if (!x0.allFinite() || !lambda0_in.allFinite()) {
     out.failure = "initial state or costate not finite";
+    out.failure_kind = FailureKind::kNumerical;
     return out;
   }
   Costate lambda0 = lambda0_in;
@@ -302,6 +304,7 @@ ExtremalTrajectory IntegrateExtremal(const Vehicle& v, const State& x0, const Co
   if (!choose_controls(z, true)) {
     out.failure = "switching function H_u" + std::to_string(undetermined + 1) +
                   " and its rate both vanish at t = 0 (a singular arc, Eq. (21))";
+    out.failure_kind = FailureKind::kSingularArc;
     return out;
   }
   out.initial_control = u;
@@ -346,6 +349,7 @@ ExtremalTrajectory IntegrateExtremal(const Vehicle& v, const State& x0, const Co
   while (final_time - t > t_eps) {
     if (out.steps >= opt.max_steps) {
       out.failure = "step budget exceeded (" + std::to_string(opt.max_steps) + " steps)";
+      out.failure_kind = FailureKind::kNumerical;
       return out;
     }
     const bool last = (t + h >= final_time - t_eps);
@@ -358,6 +362,7 @@ ExtremalTrajectory IntegrateExtremal(const Vehicle& v, const State& x0, const Co
       rejected_last = true;
       if (h < 1e-13 * std::max(1.0, final_time)) {
         out.failure = "step size underflow at t = " + std::to_string(t);
+        out.failure_kind = FailureKind::kNumerical;
         return out;
       }
       continue;
@@ -454,6 +459,7 @@ ExtremalTrajectory IntegrateExtremal(const Vehicle& v, const State& x0, const Co
       if (static_cast<int>(out.switches.size()) > opt.max_switches) {
         out.failure = "more than " + std::to_string(opt.max_switches) +
                       " switches (chattering: a singular arc approximated by bang-bang)";
+        out.failure_kind = FailureKind::kSingularArc;
         return out;
       }
       out.hamiltonian_max_abs =

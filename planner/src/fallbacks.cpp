@@ -12,31 +12,31 @@
 namespace retarget::planner::detail {
 
 bool MomentumBoundCandidate(const ShootingProblem& P, const PlannerOptions& o, const Deadline& deadline,
-                            WorkCounters* counters, std::vector<Verified>* candidates, std::string* failures) {
+                            WorkCounters* counters, std::vector<Verified>* candidates, Failure* failures) {
   BangBangSchedule at_bound;
   std::string why;
   const double remaining = o.max_solve_time_ms > 0.0 ? std::max(o.max_solve_time_ms - deadline.ElapsedMs(), 1e-3)
                                                      : std::numeric_limits<double>::infinity();
   if (!SearchPointingAtMomentumBound(P.vehicle, P.initial_state, P.target, o.integration_tolerance, remaining,
                                      &at_bound, &counters->integrations, &why)) {
-    *failures += "; " + why;
+    failures->Add(FailureKind::kNumerical, why);
     return false;
   }
   Verified v = VerifyAtMomentumBound(P, at_bound, o);
   const bool optimal = v.status == PlanStatus::kOptimal;
-  if (!optimal) *failures += "; " + v.message;
+  if (!optimal) failures->Add(FailureKind::kNumerical, v.message);
   candidates->push_back(std::move(v));
   return optimal;
 }
 
 void StructureSearchCandidates(const ShootingProblem& P, const PlannerOptions& o, const SearchSettings& settings,
                                const StructureSearchSummary& search, WorkCounters* counters, const Deadline& deadline,
-                               std::vector<Verified>* candidates, std::string* failures) {
+                               std::vector<Verified>* candidates, Failure* failures) {
   constexpr int kStructureSearchGuesses = 4;
   for (const Guess& g : GuessesFromStructureSearch(P.vehicle, P.initial_state, P.target, search, kStructureSearchGuesses)) {
     if (deadline.Expired()) break;
     Extremal e;
-    std::string why;
+    Failure why;
     if (SolveFromStructuredGuess(P, g, settings, counters, deadline, &e, &why) &&
         Polish(P, settings, counters, deadline, &e, &why)) {
       e.origin = "structure search (switching-time optimisation) + " + e.origin;
@@ -45,7 +45,7 @@ void StructureSearchCandidates(const ShootingProblem& P, const PlannerOptions& o
       candidates->push_back(std::move(v));
       if (done) break;  // fastest first: the next ones are slower
     } else {
-      *failures += "; from the structure search's schedule: " + why;
+      failures->Add("from the structure search's schedule: ", why);
     }
   }
 }

@@ -102,30 +102,27 @@ bool ClosedFormExtremal(const ShootingProblem& P, const PlannerOptions& o, Extre
 /// is PlanSummary::analytic_check_difference (unchanged without the check).
 std::vector<Verified> OneAxisCandidates(const Frame& frame, const PlannerOptions& o, const SearchSettings& settings,
                                         WorkCounters* counters, const Deadline& deadline, double* check_difference,
-                                        std::string* failures);
+                                        Failure* failures);
 
 // --- cold_search.cpp ------------------------------------------------------------------------
-/// Failures that reveal a singular arc: a switching function vanishing with its rate, or
-/// bang-bang chattering (more switches than max_switches).
-bool IsChattering(const std::string& why);
 /// Cold search of models C and D (and the numerical check of A and B): the linear guess for
 /// each turn direction, every strategy from it, continuation when they fail; every converged
 /// extremal is polished and verified; all are returned.
 std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o, const SearchSettings& settings,
-                                 WorkCounters* counters, const Deadline& deadline, std::string* failures);
+                                 WorkCounters* counters, const Deadline& deadline, Failure* failures);
 
 // --- fallbacks.cpp --------------------------------------------------------------------------
 /// Model C with shoulder momentum: the plan at the shoulder-momentum bound, where u2 is
 /// singular and the costate search cannot converge (momentum_bound.hpp), under what is left of
 /// the budget. Appends it to *candidates when one was found; true when it is optimal.
 bool MomentumBoundCandidate(const ShootingProblem& P, const PlannerOptions& o, const Deadline& deadline,
-                            WorkCounters* counters, std::vector<Verified>* candidates, std::string* failures);
+                            WorkCounters* counters, std::vector<Verified>* candidates, Failure* failures);
 /// The structure search's converged schedules, fastest first, as guesses for the costate
 /// search (from_switching_times.hpp); each result is verified and appended, up to the first
 /// optimal one.
 void StructureSearchCandidates(const ShootingProblem& P, const PlannerOptions& o, const SearchSettings& settings,
                                const StructureSearchSummary& search, WorkCounters* counters, const Deadline& deadline,
-                               std::vector<Verified>* candidates, std::string* failures);
+                               std::vector<Verified>* candidates, Failure* failures);
 
 // --- plausibility.cpp -----------------------------------------------------------------------
 /// Plausibility of a minimum (models C and D). The linearised problem's minimum time is a

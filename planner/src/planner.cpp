@@ -31,7 +31,6 @@ using detail::Deadline;
 using detail::Extremal;
 using detail::FillSummary;
 using detail::Frame;
-using detail::IsChattering;
 using detail::kPi;
 using detail::MakeFrame;
 using detail::OneAxisCandidates;
@@ -297,7 +296,7 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
   const bool one_axis = core::IsOneAxis(P.vehicle.model);
   WorkCounters counters;
   std::vector<Verified> candidates;
-  std::string failures;
+  detail::Failure failures;
   detail::Plausibility plausibility(frame, options, deadline);
   // Number of warm candidates when cold ones were added after them (see select).
   constexpr std::size_t kNoColdFallback = std::numeric_limits<std::size_t>::max();
@@ -367,12 +366,12 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
   if (!one_axis) plausibility.Judge(best);
   if (!best) {
     summary.status = deadline.Expired() ? PlanStatus::kTimeLimit
-                     : IsChattering(failures) || plausibility.Chatters() ? PlanStatus::kSingularArc
+                     : failures.SingularArc() || plausibility.Chatters() ? PlanStatus::kSingularArc
                                                                          : PlanStatus::kNotConverged;
     summary.message = (deadline.Expired() ? "time budget of " + Num(options.max_solve_time_ms, 6) +
                                                 " ms exhausted; "
                                           : std::string()) +
-                      "no extremal found: " + failures;
+                      "no extremal found: " + failures.text;
     return finish();
   }
   // Summary, cache.

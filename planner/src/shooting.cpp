@@ -118,6 +118,7 @@ bool ShootingFunction::Evaluate(const Eigen::VectorXd& p, Eigen::VectorXd* r,
   if (!(FinalTimeOf(p) > 0.0) || !p.allFinite()) {
     traj->ok = false;
     traj->failure = "t_f must be > 0";
+    traj->failure_kind = FailureKind::kNumerical;
     return false;
   }
   ExtremalIntegrationOptions options;
@@ -385,6 +386,7 @@ SolveOutcome SolveNewton(ResidualFunction& F, const Eigen::VectorXd& p0,
     }
     if (deadline.Expired()) {
       out.failure = "time budget exhausted";
+      out.failure_kind = FailureKind::kTimeLimit;
       return out;
     }
     if (!have_jacobian || !options.allow_broyden) {

@@ -31,6 +31,44 @@ struct ShootingProblem {
   core::Target target;
 };
 
+/// Why a step of the search failed: the kind the pipeline decides by, and the text that
+/// reports it. Failures of several steps are joined: the texts with "; ", the kinds by
+/// Worst (a singular arc seen anywhere is a singular arc).
+struct Failure {
+  FailureKind kind = FailureKind::kNone;
+  std::string text;
+
+  /// The more telling of two kinds: singular arc, then time limit, then numerical.
+  static FailureKind Worst(FailureKind a, FailureKind b) {
+    auto rank = [](FailureKind k) {
+      switch (k) {
+        case FailureKind::kSingularArc: return 3;
+        case FailureKind::kTimeLimit: return 2;
+        case FailureKind::kNumerical: return 1;
+        case FailureKind::kNone: break;
+      }
+      return 0;
+    };
+    return rank(a) >= rank(b) ? a : b;
+  }
+  /// Replaces this failure.
+  void Set(FailureKind k, std::string t) {
+    kind = k;
+    text = std::move(t);
+  }
+  /// Appends another step's failure, its text after `prefix`.
+  void Add(const std::string& prefix, const Failure& other) { Add(other.kind, prefix + other.text); }
+  /// Appends a failure of kind k with text t.
+  void Add(FailureKind k, const std::string& t) {
+    if (!text.empty()) text += "; ";
+    text += t;
+    kind = Worst(kind, k);
+  }
+  /// Prefixes the text (the kind is kept).
+  void Prefix(const std::string& p) { text = p + text; }
+  bool SingularArc() const { return kind == FailureKind::kSingularArc; }
+};
+
 /// Work counters shared by everything one Solve does.
 struct WorkCounters {
   int integrations = 0;
@@ -165,6 +203,7 @@ struct SolveOutcome {
   Eigen::MatrixXd jacobian;  ///< the latest Jacobian (finite-difference or Broyden)
   int iterations = 0;
   std::string failure;
+  FailureKind failure_kind = FailureKind::kNone;  ///< kNumerical or kTimeLimit when not converged
 };
 
 /// Damped Newton on r(p) = 0 from p0, with backtracking on |r| and Broyden updates.

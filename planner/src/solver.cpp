@@ -13,6 +13,11 @@ namespace {
 
 constexpr int kMaxRepairRounds = 6;
 
+// The kind of a Newton solve that did not converge.
+FailureKind NotConverged(const SolveOutcome& o) {
+  return o.failure_kind == FailureKind::kNone ? FailureKind::kNumerical : o.failure_kind;
+}
+
 struct SortedSwitch {
   double time;
   int control;
@@ -107,22 +112,22 @@ bool SolveStructuredAt(const ShootingProblem& problem, Costate lambda0, double f
                        SwitchStructure structure, std::vector<double> switch_times,
                        double tolerance, double residual_target, double residual_acceptable,
                        const SearchSettings& settings, WorkCounters* counters,
-                       const Deadline& deadline, Extremal* out, std::string* why,
+                       const Deadline& deadline, Extremal* out, Failure* why,
                        const Eigen::MatrixXd* initial_jacobian = nullptr) {
   std::vector<SwitchStructure> tried;
   for (int round = 0; round < kMaxRepairRounds; ++round) {
     if (deadline.Expired()) {
-      *why = "time budget exhausted";
+      why->Set(FailureKind::kTimeLimit, "time budget exhausted");
       return false;
     }
     if (static_cast<int>(structure.switch_controls.size()) > settings.max_switches) {
-      *why = "more than " + std::to_string(settings.max_switches) +
-             " switches (chattering: a singular arc approximated by bang-bang)";
+      why->Set(FailureKind::kSingularArc, "more than " + std::to_string(settings.max_switches) +
+                                              " switches (chattering: a singular arc approximated by bang-bang)");
       return false;
     }
     for (const SwitchStructure& t : tried) {
       if (SameStructure(t, structure)) {
-        *why = "structure repair cycles";
+        why->Set(FailureKind::kNumerical, "structure repair cycles");
         return false;
       }
     }
@@ -175,7 +180,7 @@ bool SolveStructuredAt(const ShootingProblem& problem, Costate lambda0, double f
         structure.switch_controls.erase(structure.switch_controls.begin() + drop_a);
         continue;
       }
-      *why = "structure-fixed Newton: " + solved.failure;
+      why->Set(NotConverged(solved), "structure-fixed Newton: " + solved.failure);
       return false;
     }
     lambda0 = F.CostateOf(solved.p);
@@ -192,7 +197,7 @@ bool SolveStructuredAt(const ShootingProblem& problem, Costate lambda0, double f
         IntegrateScheduled(problem.vehicle, problem.initial_state, lambda0,
                            structure.initial_control, schedule, final_time, tolerance, 20000, true);
     if (!traj.ok) {
-      *why = "re-integration failed: " + traj.failure;
+      why->Set(FailureKind::kNumerical, "re-integration failed: " + traj.failure);
       return false;
     }
     const std::vector<SwitchEvent> zeros = FindSwitchingZeros(problem.vehicle, traj.pieces, 8);
@@ -243,7 +248,7 @@ bool SolveStructuredAt(const ShootingProblem& problem, Costate lambda0, double f
       switch_times.push_back(z.time);
     }
   }
-  *why = "structure repair did not settle";
+  why->Set(FailureKind::kNumerical, "structure repair did not settle");
   return false;
 }
 
@@ -252,7 +257,7 @@ bool SolveStructuredAt(const ShootingProblem& problem, Costate lambda0, double f
 bool SolveStructured(const ShootingProblem& problem, Costate lambda0, double final_time,
                      SwitchStructure structure, std::vector<double> switch_times,
                      const SearchSettings& settings, WorkCounters* counters,
-                     const Deadline& deadline, Extremal* out, std::string* why) {
+                     const Deadline& deadline, Extremal* out, Failure* why) {
   return SolveStructuredAt(problem, lambda0, final_time, std::move(structure),
                            std::move(switch_times), settings.search_tolerance, 1e-8, 1e-8,
                            settings, counters, deadline, out, why);
@@ -260,7 +265,7 @@ bool SolveStructured(const ShootingProblem& problem, Costate lambda0, double fin
 
 bool Polish(const ShootingProblem& problem, const SearchSettings& settings,
             WorkCounters* counters, const Deadline& deadline, Extremal* extremal,
-            std::string* why) {
+            Failure* why) {
   Extremal polished;
   if (SolveStructuredAt(problem, extremal->initial_costate, extremal->final_time,
                         extremal->structure, extremal->switch_times, settings.final_tolerance,
@@ -281,7 +286,7 @@ bool Polish(const ShootingProblem& problem, const SearchSettings& settings,
   const SolveOutcome o = SolveNewton(events, events.Pack(extremal->initial_costate, extremal->final_time),
                                      newton, deadline, counters);
   if (!(o.r.size() && o.r.cwiseAbs().maxCoeff() <= settings.polish_acceptable)) {
-    *why += "; event-located polish: " + o.failure;
+    why->Add(NotConverged(o), "event-located polish: " + o.failure);
     return false;
   }
   Eigen::VectorXd r;
@@ -489,15 +494,15 @@ bool SolveGaussNewton(ResidualFunction& F, Eigen::VectorXd* p, double target, in
 
 bool SolveStatesThenCostates(const ShootingProblem& problem, const Guess& guess,
                              const SearchSettings& settings, WorkCounters* counters,
-                             const Deadline& deadline, Extremal* out, std::string* why) {
+                             const Deadline& deadline, Extremal* out, Failure* why) {
   const core::Model model = problem.vehicle.model;
   if (model != core::Model::C && model != core::Model::D) {
-    *why = "states-first: models C and D only";
+    why->Set(FailureKind::kNumerical, "states-first: models C and D only");
     return false;
   }
   const int K = static_cast<int>(guess.switch_times.size());
   if (K + 1 < 3) {
-    *why = "states-first: fewer than two switches cannot meet the three terminal conditions";
+    why->Set(FailureKind::kNumerical, "states-first: fewer than two switches cannot meet the three terminal conditions");
     return false;
   }
   TerminalStateFunction terminal(problem, guess.structure, settings.search_tolerance, counters);
@@ -505,7 +510,7 @@ bool SolveStatesThenCostates(const ShootingProblem& problem, const Guess& guess,
   for (int k = 0; k < K; ++k) p(k) = guess.switch_times[k];
   p(K) = guess.final_time;
   if (!SolveGaussNewton(terminal, &p, 1e-9, settings.max_newton_iterations, deadline)) {
-    *why = "states-first: the terminal conditions were not met by the switching times";
+    why->Set(FailureKind::kNumerical, "states-first: the terminal conditions were not met by the switching times");
     return false;
   }
   // Costate transition along the fixed trajectory: lambda0 = e_j, j = 1..4.
@@ -521,7 +526,7 @@ bool SolveStatesThenCostates(const ShootingProblem& problem, const Guess& guess,
                            guess.structure.initial_control, schedule, tf, settings.search_tolerance,
                            4000);
     if (!t.ok) {
-      *why = "states-first: costate transition failed: " + t.failure;
+      why->Set(FailureKind::kNumerical, "states-first: costate transition failed: " + t.failure);
       return false;
     }
     for (int k = 0; k < K; ++k) A(k, j) = t.switching_at_switch[k];
@@ -534,7 +539,7 @@ bool SolveStatesThenCostates(const ShootingProblem& problem, const Guess& guess,
   Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(A);
   const Eigen::VectorXd lambda = cod.solve(b);
   if (!lambda.allFinite()) {
-    *why = "states-first: costate system singular";
+    why->Set(FailureKind::kNumerical, "states-first: costate system singular");
     return false;
   }
   std::vector<double> times(p.data(), p.data() + K);
@@ -543,29 +548,29 @@ bool SolveStatesThenCostates(const ShootingProblem& problem, const Guess& guess,
     out->origin = "states first, costates second";
     return true;
   }
-  *why = "states-first: " + *why;
+  why->Prefix("states-first: ");
   return false;
 }
 
 bool SolveFromStructuredGuess(const ShootingProblem& problem, const Guess& guess,
                               const SearchSettings& settings, WorkCounters* counters,
-                              const Deadline& deadline, Extremal* out, std::string* why) {
+                              const Deadline& deadline, Extremal* out, Failure* why) {
   if (SolveStructured(problem, guess.lambda0, guess.final_time, guess.structure,
                       guess.switch_times, settings, counters, deadline, out, why)) {
     out->origin = "structure-fixed Newton from the linearised extremal";
     return true;
   }
-  std::string second;
+  Failure second;
   if (!deadline.Expired() &&
       SolveStatesThenCostates(problem, guess, settings, counters, deadline, out, &second)) {
     return true;
   }
-  *why += "; " + second;
+  why->Add("", second);
   return false;
 }
 
 bool SolveWarm(const ShootingProblem& problem, const Extremal& guess, const SearchSettings& settings,
-               WorkCounters* counters, const Deadline& deadline, Extremal* out, std::string* why) {
+               WorkCounters* counters, const Deadline& deadline, Extremal* out, Failure* why) {
   Costate l0 = guess.initial_costate;
   NormaliseHamiltonian(problem, &l0);
   const Eigen::MatrixXd* jacobian = guess.jacobian.size() ? &guess.jacobian : nullptr;
@@ -610,12 +615,9 @@ Extremal UnscaleExtremal(core::Model model, const Eigen::VectorXd& v, const Swit
 
 bool SolveFromGuess(const ShootingProblem& problem, const Costate& lambda0, double final_time,
                     const SearchSettings& settings, WorkCounters* counters,
-                    const Deadline& deadline, Extremal* out, std::string* why) {
-  std::string reasons;
-  auto note = [&](const std::string& stage, const std::string& reason) {
-    if (!reasons.empty()) reasons += "; ";
-    reasons += stage + ": " + reason;
-  };
+                    const Deadline& deadline, Extremal* out, Failure* why) {
+  Failure reasons;
+  auto note = [&](const std::string& stage, const Failure& reason) { reasons.Add(stage + ": ", reason); };
   ShootingFunction events(problem, settings.search_tolerance, settings.max_switches, counters);
 
   // Structure-fixed Newton from the structure the guess itself produces.
@@ -623,13 +625,13 @@ bool SolveFromGuess(const ShootingProblem& problem, const Costate& lambda0, doub
     Eigen::VectorXd r;
     ExtremalTrajectory traj;
     if (!events.Evaluate(events.Pack(l0, tf), &r, &traj)) {
-      note(origin, "guess does not integrate: " + traj.failure);
+      note(origin, Failure{traj.failure_kind, "guess does not integrate: " + traj.failure});
       return false;
     }
     SwitchStructure s;
     std::vector<double> times;
     StructureFromEvents(traj, &s, &times);
-    std::string reason;
+    Failure reason;
     if (SolveStructured(problem, l0, tf, s, times, settings, counters, deadline, out, &reason)) {
       out->origin = origin;
       return true;
@@ -666,7 +668,7 @@ bool SolveFromGuess(const ShootingProblem& problem, const Costate& lambda0, doub
         return true;
       }
     } else {
-      note("event-located Newton", o.failure);
+      note("event-located Newton", Failure{NotConverged(o), o.failure});
     }
   }
   if (!settings.mbc_first && settings.use_mbc && !deadline.Expired() &&
@@ -680,7 +682,7 @@ bool SolveFromGuess(const ShootingProblem& problem, const Costate& lambda0, doub
 bool Continue(const std::function<ShootingProblem(double)>& problem_at,
               const std::function<double(double)>& turn_at, const Extremal& start,
               const SearchSettings& settings, WorkCounters* counters, const Deadline& deadline,
-              Extremal* out, std::string* why) {
+              Extremal* out, Failure* why) {
   const core::Model model = problem_at(0.0).vehicle.model;
   auto scale = [&](const Extremal& e, double turn) { return ScaleExtremal(model, e, turn); };
   auto unscale = [&](const Eigen::VectorXd& v, const SwitchStructure& st, double turn) {
@@ -695,7 +697,7 @@ bool Continue(const std::function<ShootingProblem(double)>& problem_at,
   double ds = 0.5;
   while (s < 1.0) {
     if (deadline.Expired()) {
-      *why = "continuation: time budget exhausted at s = " + std::to_string(s);
+      why->Set(FailureKind::kTimeLimit, "continuation: time budget exhausted at s = " + std::to_string(s));
       return false;
     }
     const double s_next = std::min(1.0, s + ds);
@@ -707,7 +709,7 @@ bool Continue(const std::function<ShootingProblem(double)>& problem_at,
     }
     const Extremal guess = unscale(v, previous.structure, turn);
     Extremal solved;
-    std::string reason;
+    Failure reason;
     const ShootingProblem problem = problem_at(s_next);
     Costate l0 = guess.initial_costate;
     NormaliseHamiltonian(problem, &l0);
@@ -722,7 +724,7 @@ bool Continue(const std::function<ShootingProblem(double)>& problem_at,
     } else {
       ds *= 0.4;
       if (ds < 2e-3) {
-        *why = "continuation stalled at s = " + std::to_string(s) + ": " + reason;
+        why->Set(reason.kind, "continuation stalled at s = " + std::to_string(s) + ": " + reason.text);
         return false;
       }
     }

@@ -88,12 +88,12 @@ std::vector<Guess> StructureVariants(const Guess& guess, core::Model model);
 /// from a state just off an optimal trajectory). Models C and D only.
 bool SolveStatesThenCostates(const ShootingProblem& problem, const Guess& guess,
                              const SearchSettings& settings, WorkCounters* counters,
-                             const Deadline& deadline, Extremal* out, std::string* why);
+                             const Deadline& deadline, Extremal* out, Failure* why);
 
 /// Solves from a guess with its own structure (structure-fixed Newton with repair).
 bool SolveFromStructuredGuess(const ShootingProblem& problem, const Guess& guess,
                               const SearchSettings& settings, WorkCounters* counters,
-                              const Deadline& deadline, Extremal* out, std::string* why);
+                              const Deadline& deadline, Extremal* out, Failure* why);
 
 /// Structure-fixed Newton (StructuredShooting) from (lambda0, final_time, structure, times),
 /// repaired until consistent: after each converge the switching functions are scanned on
@@ -103,7 +103,7 @@ bool SolveFromStructuredGuess(const ShootingProblem& problem, const Guess& guess
 bool SolveStructured(const ShootingProblem& problem, Costate lambda0, double final_time,
                      SwitchStructure structure, std::vector<double> switch_times,
                      const SearchSettings& settings, WorkCounters* counters,
-                     const Deadline& deadline, Extremal* out, std::string* why);
+                     const Deadline& deadline, Extremal* out, Failure* why);
 
 /// All strategies from one costate guess, in order: structure-fixed Newton from the guess's
 /// own structure, event-located Newton, and (settings.use_mbc) the minimizing-boundary-
@@ -111,7 +111,7 @@ bool SolveStructured(const ShootingProblem& problem, Costate lambda0, double fin
 /// minimizing-boundary-condition method runs first.
 bool SolveFromGuess(const ShootingProblem& problem, const Costate& lambda0, double final_time,
                     const SearchSettings& settings, WorkCounters* counters,
-                    const Deadline& deadline, Extremal* out, std::string* why);
+                    const Deadline& deadline, Extremal* out, Failure* why);
 
 /// Continuation from a solved extremal of problem_at(0) to problem_at(1): adaptive steps in
 /// the path parameter s, a secant predictor in scaled unknowns (costates of the angles times
@@ -120,18 +120,18 @@ bool SolveFromGuess(const ShootingProblem& problem, const Costate& lambda0, doub
 bool Continue(const std::function<ShootingProblem(double)>& problem_at,
               const std::function<double(double)>& turn_at, const Extremal& start,
               const SearchSettings& settings, WorkCounters* counters, const Deadline& deadline,
-              Extremal* out, std::string* why);
+              Extremal* out, Failure* why);
 
 /// Re-solves the extremal's structured system at settings.final_tolerance to
 /// settings.polish_residual (with structure repair). False if that fails.
 bool Polish(const ShootingProblem& problem, const SearchSettings& settings,
-            WorkCounters* counters, const Deadline& deadline, Extremal* extremal, std::string* why);
+            WorkCounters* counters, const Deadline& deadline, Extremal* extremal, Failure* why);
 
 /// Warm start: solves directly at the final tolerance from a neighbour's extremal
 /// (predicted for this problem), starting Broyden from the neighbour's Jacobian when the
 /// structure is the same.
 bool SolveWarm(const ShootingProblem& problem, const Extremal& guess, const SearchSettings& settings,
-               WorkCounters* counters, const Deadline& deadline, Extremal* out, std::string* why);
+               WorkCounters* counters, const Deadline& deadline, Extremal* out, Failure* why);
 
 /// The scaled unknowns used for prediction (see Continue) and back.
 Eigen::VectorXd ScaleExtremal(core::Model model, const Extremal& e, double turn);

@@ -55,7 +55,7 @@ bool TailGuess(const CacheEntry& planned, const core::State& x0, double t_near, 
 
 WarmResult WarmCandidates(const PlanningProblem& problem, const Frame& frame, const PlannerOptions& o,
                           const SearchSettings& settings, WarmStartCache* cache, WorkCounters* counters,
-                          const Deadline& deadline, std::string* failures) {
+                          const Deadline& deadline, Failure* failures) {
   WarmResult out;
   const ShootingProblem& P = frame.canonical;
   std::vector<Verified>& candidates = out.candidates;
@@ -74,12 +74,12 @@ WarmResult WarmCandidates(const PlanningProblem& problem, const Frame& frame, co
       tail.structure = guess.structure;
       tail.switch_times = guess.switch_times;
       Extremal warm;
-      std::string why;
+      Failure why;
       if (SolveWarm(P, guess, settings, counters, deadline, &warm, &why)) {
         Verified v = Verify(P, warm, o);
         if (v.status == PlanStatus::kOptimal) candidates.push_back(std::move(v));
       } else {
-        *failures = "warm start along a cached plan: " + why;
+        failures->Add("warm start along a cached plan: ", why);
       }
       if (candidates.empty()) {
         // Off the path the costates jump (the tail's structure lacks the freedom to end at
@@ -88,21 +88,21 @@ WarmResult WarmCandidates(const PlanningProblem& problem, const Frame& frame, co
         const std::vector<Guess> variants = StructureVariants(tail, P.vehicle.model);
         for (std::size_t k = 1; k < variants.size() && !deadline.Expired(); ++k) {
           Extremal e;
-          std::string reason;
+          Failure reason;
           if (SolveStatesThenCostates(P, variants[k], settings, counters, deadline, &e, &reason) &&
               Polish(P, settings, counters, deadline, &e, &reason)) {
             Verified v = Verify(P, e, o);
             if (v.status == PlanStatus::kOptimal) candidates.push_back(std::move(v));
           } else {
-            *failures += "; variant " + std::to_string(k) + ": " + reason;
+            failures->Add("variant " + std::to_string(k) + ": ", reason);
           }
         }
       }
       out.warm_started = !candidates.empty();
     }
   }
-  if (std::getenv("RETARGET_PLANNER_DEBUG") && !failures->empty()) {
-    std::fprintf(stderr, "[planner] %s\n", failures->c_str());
+  if (std::getenv("RETARGET_PLANNER_DEBUG") && !failures->text.empty()) {
+    std::fprintf(stderr, "[planner] %s\n", failures->text.c_str());
   }
   CacheEntry neighbour;
   if (candidates.empty() && cache->FindNeighbour(frame, o.warm_start_max_angle_rad, &neighbour)) {
@@ -110,7 +110,7 @@ WarmResult WarmCandidates(const PlanningProblem& problem, const Frame& frame, co
     Extremal guess = UnscaleExtremal(P.vehicle.model, scaled, neighbour.extremal.structure, frame.turn);
     guess.jacobian = neighbour.extremal.jacobian;
     Extremal warm;
-    std::string why;
+    Failure why;
     if (SolveWarm(P, guess, settings, counters, deadline, &warm, &why)) {
       Verified v = Verify(P, warm, o);
       if (v.status == PlanStatus::kOptimal) {

@@ -165,7 +165,7 @@ struct WarmResult {
 };
 WarmResult WarmCandidates(const PlanningProblem& problem, const Frame& frame, const PlannerOptions& o,
                           const SearchSettings& settings, WarmStartCache* cache, WorkCounters* counters,
-                          const Deadline& deadline, std::string* failures);
+                          const Deadline& deadline, Failure* failures);
 
 /// The cache entry of a solved problem: the extremal in the canonical frame and, for
 /// re-planning along it, the plan in the original frame with 65 samples of its path.

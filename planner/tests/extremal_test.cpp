@@ -296,6 +296,19 @@ TEST(Extremal, VanishingSwitchingFunctionIsReportedAsSingular) {
   EXPECT_FALSE(traj.ok);
   EXPECT_NE(traj.failure.find("H_u1 and its rate both vanish"), std::string::npos) << traj.failure;
   EXPECT_NE(traj.failure.find("singular arc"), std::string::npos);
+  EXPECT_EQ(traj.failure_kind, FailureKind::kSingularArc);
+}
+
+TEST(Extremal, ChatteringIsReportedAsSingularByItsKind) {
+  // The same singular problem started off the singular surface: lambda_v^T g_1 is small, so
+  // u1 flips at every crossing; with room for only one switch the integration stops there.
+  Vehicle v = MakeVehicle(Model::C);
+  ExtremalIntegrationOptions o;
+  o.max_switches = 0;
+  const ExtremalTrajectory traj = IntegrateExtremal(v, State::Zero(), Costate(-1.0, -0.5, -1.0, -0.5), 3.0, o);
+  ASSERT_FALSE(traj.ok);
+  EXPECT_NE(traj.failure.find("chattering"), std::string::npos) << traj.failure;
+  EXPECT_EQ(traj.failure_kind, FailureKind::kSingularArc);
 }
 
 TEST(Extremal, BadIntegrationInputIsRefused) {
@@ -305,6 +318,7 @@ TEST(Extremal, BadIntegrationInputIsRefused) {
   const ExtremalTrajectory t = IntegrateExtremal(v, State::Constant(NAN), Costate::Ones(), 1.0);
   EXPECT_FALSE(t.ok);
   EXPECT_NE(t.failure.find("not finite"), std::string::npos);
+  EXPECT_EQ(t.failure_kind, FailureKind::kNumerical);
 }
 
 }  // namespace

@@ -49,7 +49,7 @@ TEST_P(GlobalMinimum, NoVerifiedExtremalFromRandomStartsIsFaster) {
     detail::WorkCounters counters;
     detail::Deadline deadline(2000.0);
     detail::Extremal e;
-    std::string why;
+    detail::Failure why;
     if (!detail::SolveFromGuess(P, l0, T(rng), settings, &counters, deadline, &e, &why)) continue;
     if (!detail::Polish(P, settings, &counters, deadline, &e, &why)) continue;
     const core::State& xf = e.trajectory.final_state;

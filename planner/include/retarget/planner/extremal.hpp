@@ -92,10 +92,21 @@ struct ExtremalIntegrationOptions {
   bool keep_dense_output = false;  ///< keep every step's interpolant (for sampling / checks)
 };
 
+/// What kind of failure an integration or a step of the search met. The planner decides by
+/// the kind (a singular arc is reported as PlanStatus::kSingularArc), never by the text.
+enum class FailureKind {
+  kNone,         ///< no failure
+  kNumerical,    ///< did not converge, the integration failed, an inadmissible guess, ...
+  kSingularArc,  ///< a switching function and its rate vanish together, or bang-bang
+                 ///< chatters (more switches than allowed): a singular arc, Eq. (21)
+  kTimeLimit,    ///< the solve's wall-time budget ran out
+};
+
 /// Result of integrating the state-costate system from (x(0), lambda(0)) over [0, t_f].
 struct ExtremalTrajectory {
   bool ok = false;          ///< false: the integration failed (see failure)
   std::string failure;      ///< why it failed
+  FailureKind failure_kind = FailureKind::kNone;  ///< its kind (kNone when ok)
   double final_time = 0.0;  ///< t_f integrated to
   core::State final_state = core::State::Zero();
   Costate final_costate = Costate::Zero();
