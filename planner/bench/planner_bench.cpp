@@ -60,7 +60,8 @@ struct Record {
   bool optimal = false;
   std::string status;
   std::string message;
-  double solve_ms = 0.0;
+  double solve_ms = 0.0;  // PlanSummary::solve_time_ms
+  double wall_ms = 0.0;   // the call, timed from outside
   int integrations = 0;
   bool warm_started = false;
   double final_time = 0.0;
@@ -100,8 +101,22 @@ double TimeOneIntegration(const planner::PlanningProblem& p, const planner::Plan
   return best;
 }
 
+// A solve and its wall time seen from outside the planner (ms).
+struct TimedSolve {
+  planner::PlanSummary summary;
+  double wall_ms = 0.0;
+};
+template <class Solve>
+TimedSolve Timed(Solve&& solve) {
+  const auto start = std::chrono::steady_clock::now();
+  TimedSolve out{solve(), 0.0};
+  out.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
 Record MakeRecord(const std::string& set, const std::string& mode, const Target& t,
-                  const planner::PlanningProblem& p, const planner::PlanSummary& s) {
+                  const planner::PlanningProblem& p, const TimedSolve& timed) {
+  const planner::PlanSummary& s = timed.summary;
   Record r;
   r.set = set;
   r.mode = mode;
@@ -110,6 +125,7 @@ Record MakeRecord(const std::string& set, const std::string& mode, const Target&
   r.status = std::string(planner::PlanStatusName(s.status));
   r.message = s.message;
   r.solve_ms = s.solve_time_ms;
+  r.wall_ms = timed.wall_ms;
   r.integrations = s.integrations;
   r.warm_started = s.warm_started;
   r.final_time = s.final_time;
@@ -119,8 +135,9 @@ Record MakeRecord(const std::string& set, const std::string& mode, const Target&
 
 struct Row {
   std::string label;
-  int n = 0, optimal = 0, warm_hits = 0;
+  int n = 0, optimal = 0, warm_hits = 0, time_limit = 0;
   double median_ms = 0, p99_ms = 0, max_ms = 0, integrations = 0, integration_us = 0, ratio = 0;
+  double max_wall_ms = 0;  // the slowest call timed from outside
 };
 
 Row Summarise(const std::string& label, const std::vector<Record>& records) {
@@ -132,6 +149,8 @@ Row Summarise(const std::string& label, const std::vector<Record>& records) {
     ++row.n;
     row.optimal += r.optimal ? 1 : 0;
     row.warm_hits += r.warm_started ? 1 : 0;
+    row.time_limit += r.status == "time_limit" ? 1 : 0;
+    row.max_wall_ms = std::max(row.max_wall_ms, r.wall_ms);
     ms.push_back(r.solve_ms);
     integrations += r.integrations;
     if (std::isfinite(r.integration_us) && r.integration_us > 0) {
@@ -183,12 +202,17 @@ int Run(int argc, char** argv) {
   unsigned seed = 12345u;
   std::string csv_path;
   std::string sets_text = "sweep,random,rest_angle,moving";
+  double budget_ms = -1.0;
   app.add_flag("--quick", quick, "sweep every 10 deg and 50 random targets (a smoke run)");
   app.add_option("--models", models_text, "comma-separated models to run (A,B,C,D)");
   app.add_option("--random", random_count, "number of random targets")->check(CLI::Range(0, 1000000));
   app.add_option("--seed", seed, "seed of the random targets");
   app.add_option("--sets", sets_text, "comma-separated target sets to run (sweep,random,rest_angle,moving)");
   app.add_option("--csv", csv_path, "also write one row per solve to this CSV file");
+  app.add_option("--budget-ms", budget_ms,
+                 "PlannerOptions::max_solve_time_ms of every solve (default: the planner's own, 2000; 0: none); "
+                 "the summary gives how far past it the slowest solve returned")
+      ->check(CLI::Range(0.0, 1e7));
   CLI11_PARSE(app, argc, argv);
 
   std::vector<Model> models;
@@ -243,8 +267,11 @@ int Run(int argc, char** argv) {
   };
   const std::vector<Target> random = run_random ? random_targets(0) : std::vector<Target>{};
 
+  planner::PlannerOptions options;
+  if (budget_ms >= 0.0) options.max_solve_time_ms = budget_ms;
   std::printf("retarget_bench_planner: sets %s; sweep Psi = 1..180 deg step %d (R = 100), %d random targets per "
-              "random set (seed %u), default PlannerOptions\n", sets_text.c_str(), sweep_step, random_count, seed);
+              "random set (seed %u), default PlannerOptions with max_solve_time_ms %g\n", sets_text.c_str(),
+              sweep_step, random_count, seed, options.max_solve_time_ms);
   std::vector<Record> all;
   struct ModelRows {
     Model model;
@@ -255,7 +282,7 @@ int Run(int argc, char** argv) {
   for (Model model : models) {
     // Random starting states: angles uniform in [-pi, pi]; for the moving set, rates within
     // the peak rates of this model's 180 deg slew from rest (the locked joint's rate zero).
-    const planner::PlanSummary slew = planner::Solve(MakeProblem(model, {180.0, 100.0}));
+    const planner::PlanSummary slew = planner::Solve(MakeProblem(model, {180.0, 100.0}));  // default budget
     double peak1 = 0.0, peak2 = 0.0;
     for (const planner::TrajectorySample& sample : slew.trajectory) {
       peak1 = std::max(peak1, std::abs(sample.state(1)));
@@ -281,37 +308,37 @@ int Run(int argc, char** argv) {
     std::vector<Record> sweep_cold, sweep_warm, random_cold, random_warm, rest_angle_cold, moving_cold;
     for (const Target& t : sweep) {
       const planner::PlanningProblem p = MakeProblem(model, t);
-      sweep_cold.push_back(MakeRecord("sweep", "cold", t, p, planner::Solve(p)));
+      sweep_cold.push_back(MakeRecord("sweep", "cold", t, p, Timed([&] { return planner::Solve(p, options); })));
     }
     {
-      planner::Planner warm;
+      planner::Planner warm(options);
       for (const Target& t : sweep) {
         const planner::PlanningProblem p = MakeProblem(model, t);
-        sweep_warm.push_back(MakeRecord("sweep", "warm", t, p, warm.Solve(p)));
+        sweep_warm.push_back(MakeRecord("sweep", "warm", t, p, Timed([&] { return warm.Solve(p); })));
       }
     }
     for (const Target& t : random) {
       const planner::PlanningProblem p = MakeProblem(model, t);
-      random_cold.push_back(MakeRecord("random", "cold", t, p, planner::Solve(p)));
+      random_cold.push_back(MakeRecord("random", "cold", t, p, Timed([&] { return planner::Solve(p, options); })));
     }
     if (!random.empty()) {
-      planner::Planner warm;
+      planner::Planner warm(options);
       for (const Target& t : random) {
         warm.ClearCache();
         Target neighbour = t;
         neighbour.psi_deg = t.psi_deg < 179.0 ? t.psi_deg + 1.0 : t.psi_deg - 1.0;
         (void)warm.Solve(MakeProblem(model, neighbour));
         const planner::PlanningProblem p = MakeProblem(model, t);
-        random_warm.push_back(MakeRecord("random", "warm", t, p, warm.Solve(p)));
+        random_warm.push_back(MakeRecord("random", "warm", t, p, Timed([&] { return warm.Solve(p); })));
       }
     }
     for (const Target& t : rest_angle) {
       const planner::PlanningProblem p = MakeProblem(model, t);
-      rest_angle_cold.push_back(MakeRecord("rest_angle", "cold", t, p, planner::Solve(p)));
+      rest_angle_cold.push_back(MakeRecord("rest_angle", "cold", t, p, Timed([&] { return planner::Solve(p, options); })));
     }
     for (const Target& t : moving) {
       const planner::PlanningProblem p = MakeProblem(model, t);
-      moving_cold.push_back(MakeRecord("moving", "cold", t, p, planner::Solve(p)));
+      moving_cold.push_back(MakeRecord("moving", "cold", t, p, Timed([&] { return planner::Solve(p, options); })));
     }
     ModelRows rows{model,
                    Summarise("sweep cold", sweep_cold),
@@ -331,6 +358,16 @@ int Run(int argc, char** argv) {
     for (const Row* r : {&rows.sweep_cold, &rows.sweep_warm, &rows.random_cold, &rows.random_warm,
                          &rows.rest_angle_cold, &rows.moving_cold}) {
       if (r->n > 0) PrintRow(*r);
+    }
+    if (options.max_solve_time_ms > 0.0) {
+      // The budget as a contract (issue 8): every call returns within it plus a small margin.
+      for (const Row* r : {&rows.sweep_cold, &rows.sweep_warm, &rows.random_cold, &rows.random_warm,
+                           &rows.rest_angle_cold, &rows.moving_cold}) {
+        if (r->n == 0) continue;
+        std::printf("  budget %g ms, %-16s %4d time_limit; slowest call %9.3f ms wall, %+8.3f ms past the budget\n",
+                    options.max_solve_time_ms, r->label.c_str(), r->time_limit, r->max_wall_ms,
+                    r->max_wall_ms - options.max_solve_time_ms);
+      }
     }
     summary.push_back(rows);
     for (auto* set : {&sweep_cold, &sweep_warm, &random_cold, &random_warm, &rest_angle_cold, &moving_cold}) {

@@ -364,6 +364,14 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
   }
   // Plausibility.
   if (!one_axis) plausibility.Judge(best);
+  // The budget as a contract: a solve that ran out of time before it had an optimal plan says
+  // so, whatever its last stage made of the best candidate (kept for the report).
+  if (best && deadline.Expired() &&
+      (best->status == PlanStatus::kNotConverged || best->status == PlanStatus::kConditionsViolated)) {
+    best->message = "time budget of " + Num(options.max_solve_time_ms, 6) + " ms exhausted before an optimal plan (best " +
+                    std::string(PlanStatusName(best->status)) + ": " + best->message + ")";
+    best->status = PlanStatus::kTimeLimit;
+  }
   if (!best) {
     summary.status = deadline.Expired() ? PlanStatus::kTimeLimit
                      : failures.SingularArc() || plausibility.Chatters() ? PlanStatus::kSingularArc

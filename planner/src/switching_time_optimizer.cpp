@@ -574,7 +574,7 @@ struct NloptRun {
 };
 
 NloptRun RunSlsqp(const SwitchingTimeProblem& problem, const SwitchingTimeOptions& options,
-                  std::vector<double> z0, double tf_max) {
+                  std::vector<double> z0, double tf_max, double time_left_ms) {
   StoEvaluator evaluator(problem, options);
   const int nz = evaluator.Dimension();
   nlopt_opt opt = nlopt_create(NLOPT_LD_SLSQP, static_cast<unsigned>(nz));
@@ -595,6 +595,7 @@ NloptRun RunSlsqp(const SwitchingTimeProblem& problem, const SwitchingTimeOption
   nlopt_set_xtol_abs(opt, xtol.data());
   nlopt_set_ftol_abs(opt, 0.1 * options.time_tolerance);
   nlopt_set_maxeval(opt, options.max_evaluations);
+  if (std::isfinite(time_left_ms)) nlopt_set_maxtime(opt, std::max(time_left_ms, 1e-3) * 1e-3);
   for (int i = 0; i < nz; ++i) z0[i] = std::clamp(z0[i], 0.0, tf_max);
   evaluator.SetBranch(z0.data());
   double f = 0.0;
@@ -867,6 +868,7 @@ bool SwitchingTimeOptions::IsValid(std::string* error) const {
     return fail("stationarity_tolerance must be in (0, 1), got " + Num(stationarity_tolerance));
   }
   if (max_evaluations < 1) return fail("max_evaluations must be >= 1, got " + std::to_string(max_evaluations));
+  if (!(max_time_ms > 0.0)) return fail("max_time_ms must be > 0 (+inf: none), got " + Num(max_time_ms));
   if (max_integration_steps < 10) {
     return fail("max_integration_steps must be >= 10, got " + std::to_string(max_integration_steps));
   }
@@ -888,6 +890,7 @@ std::string_view SwitchingTimeStatusName(SwitchingTimeStatus status) {
     case SwitchingTimeStatus::kEvaluationLimit: return "evaluation_limit";
     case SwitchingTimeStatus::kSolverFailure: return "solver_failure";
     case SwitchingTimeStatus::kIntegrationFailure: return "integration_failure";
+    case SwitchingTimeStatus::kTimeLimit: return "time_limit";
   }
   return "unknown";
 }
@@ -985,7 +988,14 @@ SwitchingTimeSummary SolveSwitchingTimes(const SwitchingTimeProblem& problem, co
   SwitchingTimeSummary fallback;
 
   for (;;) {
-    NloptRun run = RunSlsqp(current, options, VectorFromSchedule(schedule), tf_max);
+    const double time_left_ms = options.max_time_ms - Milliseconds(start);
+    if (!(time_left_ms > 0.0)) {
+      summary.status = SwitchingTimeStatus::kTimeLimit;
+      summary.message = "max_time_ms of " + Num(options.max_time_ms) + " ms ran out after " +
+                        std::to_string(summary.restarts) + " restart(s)";
+      break;
+    }
+    NloptRun run = RunSlsqp(current, options, VectorFromSchedule(schedule), tf_max, time_left_ms);
     summary.evaluations += run.evaluations;
     summary.integrations += run.evaluations;
     summary.nlopt_result = nlopt_result_to_string(run.code);
@@ -1035,7 +1045,11 @@ SwitchingTimeSummary SolveSwitchingTimes(const SwitchingTimeProblem& problem, co
       ++summary.restarts;
       continue;
     }
-    if (run.code == NLOPT_MAXEVAL_REACHED) {
+    if (run.code == NLOPT_MAXTIME_REACHED) {
+      summary.status = SwitchingTimeStatus::kTimeLimit;
+      summary.message = "SLSQP stopped at max_time_ms (" + Num(options.max_time_ms) + " ms); residual " +
+                        Sci(summary.MaxResidual(), 2);
+    } else if (run.code == NLOPT_MAXEVAL_REACHED) {
       summary.status = SwitchingTimeStatus::kEvaluationLimit;
       summary.message = "SLSQP used all " + std::to_string(options.max_evaluations) +
                         " evaluations; residual " + Sci(summary.MaxResidual(), 2);
@@ -1326,6 +1340,12 @@ StructureSearchSummary SearchStructures(const SwitchingTimeProblem& base, const 
     out.timed_out = true;
     return true;
   };
+  // Each solve gets at most what is left of the search's budget.
+  auto solver_options = [&] {
+    SwitchingTimeOptions o = options.solver;
+    o.max_time_ms = std::min(o.max_time_ms, std::max(options.max_solve_time_ms - Milliseconds(start), 1e-3));
+    return o;
+  };
   for (const BangBangStructure& s : structures) {
     if (out_of_time()) break;
     problem.structure = s;
@@ -1345,7 +1365,8 @@ StructureSearchSummary SearchStructures(const SwitchingTimeProblem& base, const 
       };
       spread(s.u1.switch_count, guess.u1_switch_times);
       spread(s.u2.switch_count, guess.u2_switch_times);
-      SwitchingTimeSummary r = SolveSwitchingTimes(problem, guess, options.solver);
+      SwitchingTimeSummary r = SolveSwitchingTimes(problem, guess, solver_options());
+      if (r.status == SwitchingTimeStatus::kTimeLimit) out.timed_out = true;
       ++out.solves;
       out.integrations += r.integrations;
       const bool better = !have || (r.IsConverged() && (!best_of_structure.IsConverged() ||
@@ -1406,7 +1427,8 @@ StructureSearchSummary SearchStructures(const SwitchingTimeProblem& base, const 
         }
         problem.structure = refined.Structure();
         SwitchingTimeGuess guess{tf, refined.u1.switch_times, refined.u2.switch_times};
-        SwitchingTimeSummary r = SolveSwitchingTimes(problem, guess, options.solver);
+        SwitchingTimeSummary r = SolveSwitchingTimes(problem, guess, solver_options());
+        if (r.status == SwitchingTimeStatus::kTimeLimit) out.timed_out = true;
         ++out.solves;
         ++out.refinements;
         out.integrations += r.integrations;

@@ -448,6 +448,7 @@ TEST(BadInput, TimeBudgetIsHonoured) {
   o.max_solve_time_ms = 1e-6;
   const PlanSummary s = Solve(Problem(Model::C, 57.3), o);
   EXPECT_FALSE(s.IsOptimal());
+  EXPECT_EQ(s.status, PlanStatus::kTimeLimit) << s.message;
   EXPECT_LT(s.solve_time_ms, 200.0);
 }
 

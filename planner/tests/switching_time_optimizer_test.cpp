@@ -324,6 +324,41 @@ TEST(SwitchingTimeOptimizer, ReportsViolatedConstraintsInsteadOfTrustingSlsqp) {
   EXPECT_GE(s.integrations, 1);
 }
 
+TEST(SwitchingTimeOptimizer, AWallTimeCapStopsTheSolveAsTimeLimit) {
+  // max_time_ms far below one SLSQP iteration: the solve stops at its first check, says
+  // time_limit, and is not converged. The same solve without the cap converges (so the cap,
+  // not the problem, stopped it).
+  SwitchingTimeProblem p;
+  p.vehicle = MakeVehicle(Model::D);
+  p.target = MakeTarget(100.0, 5.0);
+  p.structure.u1 = {+1, 1};
+  p.structure.u2 = {+1, 1};
+  const SwitchingTimeGuess g{1.5, {0.6}, {0.9}};
+  ASSERT_TRUE(SolveSwitchingTimes(p, g).IsConverged());
+  SwitchingTimeOptions o;
+  o.max_time_ms = 1e-6;
+  const SwitchingTimeSummary s = SolveSwitchingTimes(p, g, o);
+  EXPECT_EQ(s.status, SwitchingTimeStatus::kTimeLimit) << s.BriefReport();
+  EXPECT_EQ(SwitchingTimeStatusName(s.status), "time_limit");
+  EXPECT_NE(s.message.find("max_time_ms"), std::string::npos) << s.message;
+  o.max_time_ms = 0.0;
+  std::string error;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("max_time_ms"), std::string::npos) << error;
+}
+
+TEST(StructureSearch, ABudgetTooSmallForOneSolveIsReportedAsTimedOut) {
+  // The search hands each solve what is left of its budget: with less than one solve takes
+  // (a few ms here), the first solve is cut short and the search says it timed out. Without
+  // the hand-over the first solve ran to convergence and this failed.
+  StructureSearchOptions so;
+  so.max_solve_time_ms = 0.2;  // more than the set-up before the first solve, less than the solve
+  const StructureSearchSummary s =
+      SearchSwitchingStructures(MakeVehicle(Model::C), State::Zero(), MakeTarget(120.0, kInf), so);
+  EXPECT_TRUE(s.timed_out);
+  for (const SwitchingTimeSummary& c : s.candidates) EXPECT_FALSE(c.IsConverged()) << c.BriefReport();
+}
+
 TEST(SwitchingTimeOptimizer, PointingAwayIsNotAcceptedAsASolution) {
   // From rest at Psi = 180 deg, (12) already holds at t = 0 with link 2 pointing away.
   // The points-at constraint must steer the solver to a real slew.

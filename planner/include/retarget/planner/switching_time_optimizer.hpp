@@ -199,6 +199,10 @@ struct SwitchingTimeOptions {
   /// Upper bound on t_f as a multiple of the problem's reference time (see
   /// ReferenceFinalTime()); keeps SLSQP from wandering off to huge times.
   double max_final_time_factor = 6.0;
+  /// Wall-time cap of one solve, ms (SLSQP's maxtime, restarts included); +inf: none.
+  /// StructureSearch sets it to what is left of its own max_solve_time_ms, so that one
+  /// solve cannot carry the search far past its budget. A solve cut short is kTimeLimit.
+  double max_time_ms = std::numeric_limits<double>::infinity();
 
   /// True when every field is finite and in range; otherwise false with *error naming it.
   bool IsValid(std::string* error) const;
@@ -213,6 +217,7 @@ enum class SwitchingTimeStatus {
   kEvaluationLimit,      ///< max_evaluations reached before convergence
   kSolverFailure,        ///< NLopt returned an error code (roundoff, failure, ...)
   kIntegrationFailure,   ///< the propagation failed (step-size underflow)
+  kTimeLimit,            ///< SwitchingTimeOptions::max_time_ms ran out before convergence
 };
 
 /// "converged", "constraints_violated", ...
