@@ -175,6 +175,9 @@ bool PlannerOptions::IsValid(std::string* error) const {
     return fail("warm_start_max_angle_rad must be in [0, 2 pi], got " +
                 Num(warm_start_max_angle_rad));
   }
+  if (!in(warm_start_max_vehicle_difference, 0.0, 1.0)) {
+    return fail("warm_start_max_vehicle_difference must be in [0, 1], got " + Num(warm_start_max_vehicle_difference));
+  }
   // Not tied to boundary_tolerance (a config may tighten that alone): a merge that spoils a
   // plan is caught by the verification of the merged schedule (planner.hpp).
   if (!in(min_segment_duration, 1e-15, 1e-6)) {

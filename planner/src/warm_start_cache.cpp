@@ -61,8 +61,8 @@ WarmResult WarmCandidates(const PlanningProblem& problem, const Frame& frame, co
   std::vector<Verified>& candidates = out.candidates;
   CacheEntry planned;
   double t_near = 0.0;
-  if (cache->FindOnPath(problem.vehicle, problem.target, problem.initial_state, o.warm_start_max_angle_rad, &planned,
-                        &t_near)) {
+  if (cache->FindOnPath(problem.vehicle, problem.target, problem.initial_state, o.warm_start_max_angle_rad,
+                        o.warm_start_max_vehicle_difference, &planned, &t_near)) {
     out.remaining_on_cached_plan = planned.extremal.final_time - t_near;
     Extremal guess;
     if (TailGuess(planned, problem.initial_state, t_near, frame, o, &guess)) {

@@ -39,6 +39,17 @@ inline bool SameVehicle(const core::Vehicle& a, const core::Vehicle& b) {
          a.torque_limit_1 == b.torque_limit_1 && a.torque_limit_2 == b.torque_limit_2;
 }
 
+// Same model, and every inertia and torque limit within `fraction` of the other's (relative
+// to the larger magnitude; I4 may be 0).
+inline bool NearVehicle(const core::Vehicle& a, const core::Vehicle& b, double fraction) {
+  auto near = [fraction](double x, double y) {
+    return std::abs(x - y) <= fraction * std::max(std::abs(x), std::abs(y));
+  };
+  return a.model == b.model && near(a.mass.I1, b.mass.I1) && near(a.mass.I2, b.mass.I2) &&
+         near(a.mass.I3, b.mass.I3) && near(a.mass.I4, b.mass.I4) && near(a.torque_limit_1, b.torque_limit_1) &&
+         near(a.torque_limit_2, b.torque_limit_2);
+}
+
 // Solved problems for warm starts, guarded by a mutex (Solve runs unlocked).
 class WarmStartCache {
  public:
@@ -67,46 +78,14 @@ class WarmStartCache {
   }
 
   // The plan for the same vehicle and target whose trajectory passes closest to x0 (within
-  // max_distance in the state norm), and the time of that closest sample.
+  // max_distance in the state norm), and the time of that closest sample. Without one, the
+  // same for a vehicle near this one (NearVehicle within vehicle_fraction; > 0 only).
   bool FindOnPath(const core::Vehicle& vehicle, const core::Target& target, const core::State& x0,
-                  double max_distance, CacheEntry* found, double* time) {
+                  double max_distance, double vehicle_fraction, CacheEntry* found, double* time) {
     std::lock_guard<std::mutex> lock(mutex_);
-    const double psi = core::WrapAngle(target.angle_rad);
-    double best = std::numeric_limits<double>::infinity();
-    auto best_it = entries_.end();
-    double best_time = 0.0;
-    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
-      if (!SameVehicle(it->vehicle, vehicle) || it->path.size() < 2 ||
-          std::abs(core::WrapAngle(it->target_angle - psi)) > 1e-12 ||
-          !(it->target_distance == target.distance)) {
-        continue;
-      }
-      const double dt = it->extremal.final_time / static_cast<double>(it->path.size() - 1);
-      // Distance to the polyline through the samples (projection onto each chord).
-      for (std::size_t k = 0; k + 1 < it->path.size(); ++k) {
-        const core::State a = it->path[k], chord = it->path[k + 1] - a;
-        const double len2 = chord.squaredNorm();
-        const double u = len2 > 0.0 ? std::clamp((x0 - a).dot(chord) / len2, 0.0, 1.0) : 0.0;
-        const double d = (a + u * chord - x0).norm();
-        const double t = (k + u) * dt;
-        // Interior only: at t = 0 it is the same problem (handled by FindNeighbour).
-        if (d < best && t > 1e-9 * it->extremal.final_time &&
-            t < it->extremal.final_time * (1.0 - 1e-9)) {
-          best = d;
-          best_it = it;
-          best_time = t;
-        }
-      }
-    }
-    if (std::getenv("RETARGET_PLANNER_DEBUG")) {
-      std::fprintf(stderr, "[planner] on-path lookup: %zu entries, nearest state distance %g at t %g\n",
-                   entries_.size(), best, best_time);
-    }
-    if (best_it == entries_.end() || !(best <= max_distance)) return false;
-    best_it->last_used = ++clock_;
-    *found = *best_it;
-    *time = best_time;
-    return true;
+    if (FindOnPathLocked(vehicle, target, x0, max_distance, 0.0, found, time)) return true;
+    return vehicle_fraction > 0.0 &&
+           FindOnPathLocked(vehicle, target, x0, max_distance, vehicle_fraction, found, time);
   }
 
   void Insert(CacheEntry entry) {
@@ -142,6 +121,49 @@ class WarmStartCache {
   }
 
  private:
+  // FindOnPath with the mutex held: the same vehicle (vehicle_fraction 0) or a near one.
+  bool FindOnPathLocked(const core::Vehicle& vehicle, const core::Target& target, const core::State& x0,
+                        double max_distance, double vehicle_fraction, CacheEntry* found, double* time) {
+    const double psi = core::WrapAngle(target.angle_rad);
+    double best = std::numeric_limits<double>::infinity();
+    auto best_it = entries_.end();
+    double best_time = 0.0;
+    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+      const bool vehicle_matches =
+          vehicle_fraction > 0.0 ? NearVehicle(it->vehicle, vehicle, vehicle_fraction) : SameVehicle(it->vehicle, vehicle);
+      if (!vehicle_matches || it->path.size() < 2 ||
+          std::abs(core::WrapAngle(it->target_angle - psi)) > 1e-12 ||
+          !(it->target_distance == target.distance)) {
+        continue;
+      }
+      const double dt = it->extremal.final_time / static_cast<double>(it->path.size() - 1);
+      // Distance to the polyline through the samples (projection onto each chord).
+      for (std::size_t k = 0; k + 1 < it->path.size(); ++k) {
+        const core::State a = it->path[k], chord = it->path[k + 1] - a;
+        const double len2 = chord.squaredNorm();
+        const double u = len2 > 0.0 ? std::clamp((x0 - a).dot(chord) / len2, 0.0, 1.0) : 0.0;
+        const double d = (a + u * chord - x0).norm();
+        const double t = (k + u) * dt;
+        // Interior only: at t = 0 it is the same problem (handled by FindNeighbour).
+        if (d < best && t > 1e-9 * it->extremal.final_time &&
+            t < it->extremal.final_time * (1.0 - 1e-9)) {
+          best = d;
+          best_it = it;
+          best_time = t;
+        }
+      }
+    }
+    if (std::getenv("RETARGET_PLANNER_DEBUG")) {
+      std::fprintf(stderr, "[planner] on-path lookup: %zu entries, nearest state distance %g at t %g\n",
+                   entries_.size(), best, best_time);
+    }
+    if (best_it == entries_.end() || !(best <= max_distance)) return false;
+    best_it->last_used = ++clock_;
+    *found = *best_it;
+    *time = best_time;
+    return true;
+  }
+
   mutable std::mutex mutex_;
   std::list<CacheEntry> entries_;
   std::uint64_t clock_ = 0;

@@ -304,6 +304,51 @@ TEST(PlannerCache, ReplanningAlongACachedPlan) {
   }
 }
 
+TEST(PlannerCache, ReplanningForANearVehicleStartsAlongTheModelsPlan) {
+  // Issue 13's re-plan for an identified vehicle: the plan was solved for the model, the true
+  // vehicle (inertias +-10 %, shoulder 10 % weaker) flew part of it, and the re-plan is for the
+  // true vehicle from where it is. The model's cached plan gives the tail guess; the answer
+  // is the cold solve's, verified for the vehicle asked. With the vehicle match off
+  // (warm_start_max_vehicle_difference = 0) the same re-plan is cold.
+  PlannerOptions o;
+  o.max_solve_time_ms = 0.0;  // no result here depends on the machine's speed
+  o.compare_moving_solves = false;
+  PlannerOptions same_only = o;
+  same_only.warm_start_max_vehicle_difference = 0.0;
+  int warm = 0, cases = 0;
+  for (Model model : {Model::C, Model::D}) {
+    for (double deg : {40.0, 110.0, 170.0}) {
+      SCOPED_TRACE(::testing::Message() << core::ModelName(model) << " Psi " << deg);
+      const PlanningProblem p = Problem(model, deg);
+      core::Vehicle truth = p.vehicle;
+      truth.mass.I1 *= 1.1;
+      truth.mass.I2 *= 0.9;
+      truth.mass.I3 *= 1.1;
+      truth.mass.I4 *= 0.9;
+      truth.torque_limit_1 *= 0.9;
+      Planner planner(o), strict(same_only);
+      const PlanSummary model_plan = planner.Solve(p);
+      ASSERT_TRUE(model_plan.IsOptimal()) << model_plan.FullReport();
+      ASSERT_TRUE(strict.Solve(p).IsOptimal());
+      PlanningProblem replan = p;
+      replan.vehicle = truth;
+      replan.initial_state =
+          core::Propagate(truth, p.initial_state, 0.0, 0.4 * model_plan.final_time, model_plan.segments, 1e-4);
+      const PlanSummary near = planner.Solve(replan);
+      const PlanSummary cold = planner.SolveCold(replan);
+      const PlanSummary without = strict.Solve(replan);
+      ExpectNecessaryConditions(replan, near);
+      ASSERT_TRUE(cold.IsOptimal()) << cold.FullReport();
+      EXPECT_NEAR(near.final_time, cold.final_time, 1e-9);
+      EXPECT_FALSE(without.warm_started);
+      ++cases;
+      warm += near.warm_started ? 1 : 0;
+    }
+  }
+  RecordProperty("warm", warm);
+  EXPECT_GE(warm, cases - 1) << "re-plans for the near vehicle that started warm";
+}
+
 TEST(TwoAxis, PureDirectionAndNearTarget) {
   for (Model model : {Model::C, Model::D}) {
     for (double r : {kInf, 1.5, 1.01}) {

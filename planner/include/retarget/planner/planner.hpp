@@ -188,6 +188,12 @@ struct PlannerOptions {
   /// unit) is below this, or when the initial state is this close to a cached plan of the
   /// same target (re-planning along it). Larger: more warm attempts that may fail first.
   double warm_start_max_angle_rad = 0.35;
+  /// Re-planning for a slightly different vehicle of the same model (an identified one, issue
+  /// 13): a cached plan of the same target whose vehicle's inertias and torque limits each
+  /// differ by at most this fraction also gives the tail guess when no plan of the vehicle
+  /// itself passes the state. The guess is only a start: the answer is solved and verified for
+  /// the vehicle asked. 0: the same vehicle only.
+  double warm_start_max_vehicle_difference = 0.2;
   /// Number of solved problems the cache keeps (least recently used are dropped).
   std::size_t cache_capacity = 2048;
 
