@@ -17,6 +17,7 @@ add_library(retarget_planner
   src/fallbacks.cpp
   src/from_switching_times.cpp
   src/momentum_bound.cpp
+  src/turn_bound.cpp
   src/stop.cpp
   src/switching_time_optimizer.cpp
 )
@@ -29,6 +30,7 @@ if(BUILD_TESTING)
     tests/planner_test.cpp
     tests/global_minimum_test.cpp
     tests/failure_kind_test.cpp
+    tests/turn_bound_test.cpp
     tests/stop_test.cpp
   )
   target_link_libraries(retarget_planner_test PRIVATE retarget_planner GTest::gtest_main)
