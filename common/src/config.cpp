@@ -187,11 +187,11 @@ VehicleConfig ParseVehicle(const YAML::Node& node, const std::string& origin, co
       vc.initial_state(static_cast<int>(i)) = FiniteDouble(x0[i], origin, p + "[" + std::to_string(i) + "]");
     }
     // The locked joint of the one-axis models does not move (the simulator refuses it too).
-    if (vc.vehicle.model == core::Model::A && vc.initial_state(3) != 0.0) {
-      FailAt(origin, x0[3], p + "[3]", "model A locks the elbow: its rate x4 must be 0");
-    }
-    if (vc.vehicle.model == core::Model::B && vc.initial_state(1) != 0.0) {
-      FailAt(origin, x0[1], p + "[1]", "model B locks the shoulder: its rate x2 must be 0");
+    if (const int rate = core::LockedRateIndex(vc.vehicle.model); rate >= 0 && vc.initial_state(rate) != 0.0) {
+      FailAt(origin, x0[static_cast<std::size_t>(rate)], p + "[" + std::to_string(rate) + "]",
+             "model " + std::string(core::ModelName(vc.vehicle.model)) + " locks the " +
+                 (core::LockedJoint(vc.vehicle.model) == 1 ? "shoulder" : "elbow") + ": its rate x" +
+                 std::to_string(rate + 1) + " must be 0");
     }
   }
   try {

@@ -127,7 +127,7 @@ core::State Sensor::Measure(const core::State& true_state, core::Model model) {
   core::State measured = true_state;
   // Joint j's angle is x(2j), its rate x(2j+1); the locked joint is left as simulated.
   for (int j = 0; j < 2; ++j) {
-    if ((model == core::Model::A && j == 1) || (model == core::Model::B && j == 0)) continue;
+    if (core::LockedJoint(model) == j + 1) continue;
     double& angle = measured(2 * j);
     double& rate = measured(2 * j + 1);
     if (noise_.angle_bias_rad != 0.0) angle += noise_.angle_bias_rad;

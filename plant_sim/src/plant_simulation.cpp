@@ -105,8 +105,8 @@ TelemetrySample PlantSimulation::Sample(std::size_t index) {
   sample.state = slot.sensor.Measure(sample.true_state, sample.model);
   sample.applied_u = sim.applied_control();
   const double holding = sim.holding_torque();
-  if (sample.model == core::Model::B) sample.holding_torque[0] = holding;
-  if (sample.model == core::Model::A) sample.holding_torque[1] = holding;
+  // The lock's torque, at the locked joint (paper numbering 1, 2); none for C and D.
+  if (const int locked = core::LockedJoint(sample.model); locked > 0) sample.holding_torque[locked - 1] = holding;
   sample.holding_torque_exceeds_limit =
       sim.holding_torque_exceeds_limit() || sim.peak_holding_torque() > sim.holding_torque_limit();
   sim.ResetPeakHoldingTorque();

@@ -19,6 +19,14 @@
 namespace retarget::sim {
 namespace {
 
+// The controls the model drives; a locked joint's control reads 0.
+core::Control Driven(core::Model model, core::Control u) {
+  for (int c = 0; c < 2; ++c) {
+    if (!core::DrivesControl(model, c)) u(c) = 0.0;
+  }
+  return u;
+}
+
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // Stop time used when no discontinuity is pending (SUNDIALS 6.4 has no CVodeClearStopTime
 // and a stop time persists across CVodeReInit).
@@ -359,13 +367,11 @@ VehicleSimulator::VehicleSimulator(std::string id, core::Vehicle vehicle,
                                   " is not finite: " + Num(initial_state(i)));
     }
   }
-  if (vehicle.model == core::Model::A && initial_state(3) != 0.0) {
-    throw std::invalid_argument(who + "model A locks the elbow: initial theta2' (x4) must be 0, got " +
-                                Num(initial_state(3)));
-  }
-  if (vehicle.model == core::Model::B && initial_state(1) != 0.0) {
-    throw std::invalid_argument(who + "model B locks the shoulder: initial theta1' (x2) must be 0, got " +
-                                Num(initial_state(1)));
+  if (const int rate = core::LockedRateIndex(vehicle.model); rate >= 0 && initial_state(rate) != 0.0) {
+    const int joint = core::LockedJoint(vehicle.model);
+    throw std::invalid_argument(who + "model " + std::string(core::ModelName(vehicle.model)) + " locks the " +
+                                (joint == 1 ? "shoulder" : "elbow") + ": initial theta" + std::to_string(joint) +
+                                "' (x" + std::to_string(rate + 1) + ") must be 0, got " + Num(initial_state(rate)));
   }
   s.vehicle = vehicle;
   s.options = options;
@@ -509,17 +515,11 @@ double VehicleSimulator::time() const { return impl_->time; }
 const core::State& VehicleSimulator::state() const { return impl_->state; }
 
 core::Control VehicleSimulator::applied_control() const {
-  core::Control u = impl_->control;
-  if (impl_->vehicle.model == core::Model::A) u(1) = 0.0;
-  if (impl_->vehicle.model == core::Model::B) u(0) = 0.0;
-  return u;
+  return Driven(impl_->vehicle.model, impl_->control);
 }
 
 core::Control VehicleSimulator::delivered_control() const {
-  core::Control u = impl_->delivered;
-  if (impl_->vehicle.model == core::Model::A) u(1) = 0.0;
-  if (impl_->vehicle.model == core::Model::B) u(0) = 0.0;
-  return u;
+  return Driven(impl_->vehicle.model, impl_->delivered);
 }
 
 const ActuatorFaults& VehicleSimulator::actuator_faults() const { return impl_->faults; }
@@ -530,13 +530,12 @@ std::uint64_t VehicleSimulator::active_command_id() const { return impl_->active
 double VehicleSimulator::holding_torque() const { return impl_->HoldingTorqueAt(impl_->state); }
 
 double VehicleSimulator::holding_torque_limit() const {
-  switch (impl_->vehicle.model) {
-    case core::Model::A: return impl_->vehicle.torque_limit_2;
-    case core::Model::B: return impl_->vehicle.torque_limit_1;
-    case core::Model::C:
-    case core::Model::D: break;
+  // The lock is as strong as the locked joint's actuator; nothing is locked in C and D.
+  switch (core::LockedJoint(impl_->vehicle.model)) {
+    case 1: return impl_->vehicle.torque_limit_1;
+    case 2: return impl_->vehicle.torque_limit_2;
+    default: return kInfinity;
   }
-  return kInfinity;
 }
 
 bool VehicleSimulator::holding_torque_exceeds_limit() const {

@@ -276,7 +276,7 @@ nlohmann::json SummaryToJson(const planner::PlanSummary& s, const ChosenVehicle*
   }
   j["segments"] = segments;
   if (chosen != nullptr) j["vehicle"] = VehicleToJson(*chosen);
-  if (s.model == core::Model::A || s.model == core::Model::B) {
+  if (core::IsOneAxis(s.model)) {
     j["max_holding_torque_ratio"] = Finite(s.max_holding_torque_ratio);
     j["analytic_check_difference"] = Finite(s.analytic_check_difference);
   }
@@ -296,7 +296,7 @@ bool WriteTrajectoryCsv(const std::string& path, const planner::PlanningProblem&
   if (!out) return false;
   const core::Vehicle& v = problem.vehicle;
   const core::MassProperties& m = v.mass;
-  const bool two_axis = v.model == core::Model::C || v.model == core::Model::D;
+  const bool two_axis = !core::IsOneAxis(v.model);
   out << "t,x1,x2,x3,x4,u1,u2,H_u1,H_u2,dH_u1,dH_u2,paper_H_u1,paper_H_u2,paper_dH_u1,paper_dH_u2,H\n";
   out.precision(17);
   for (const planner::TrajectorySample& p : s.trajectory) {
