@@ -16,16 +16,11 @@ using core::Model;
 using core::State;
 using core::Vehicle;
 
-bool Drives(const Vehicle& v, int control) { return core::DrivesControl(v.model, control); }
-
-// Masks the costate entries of a locked joint (A: elbow, B: shoulder).
+// Masks the costate entries of a locked joint (A: elbow, B: shoulder): its angle's and rate's.
 void MaskLocked(const Vehicle& v, Costate* lambda) {
-  if (v.model == Model::A) {
-    (*lambda)(2) = 0.0;
-    (*lambda)(3) = 0.0;
-  } else if (v.model == Model::B) {
-    (*lambda)(0) = 0.0;
-    (*lambda)(1) = 0.0;
+  if (const int rate = core::LockedRateIndex(v.model); rate >= 0) {
+    (*lambda)(rate - 1) = 0.0;
+    (*lambda)(rate) = 0.0;
   }
 }
 
@@ -167,13 +162,13 @@ Control BangBangControl(const Vehicle& v, const State& x, const Costate& lambda)
   const Eigen::Vector2d S = SwitchingFunctions(v, x, lambda);
   Control u = Control::Zero();
   for (int i = 0; i < 2; ++i) {
-    if (Drives(v, i)) u(i) = -SignOf(S(i));
+    if (core::DrivesControl(v.model, i)) u(i) = -SignOf(S(i));
   }
   // Exact zeros: the sign the function takes next decides (its rate under the other control).
   for (int pass = 0; pass < 2; ++pass) {
     const Eigen::Vector2d rate = SwitchingFunctionDerivatives(v, x, lambda, u);
     for (int i = 0; i < 2; ++i) {
-      if (Drives(v, i) && S(i) == 0.0) u(i) = -SignOf(rate(i));
+      if (core::DrivesControl(v.model, i) && S(i) == 0.0) u(i) = -SignOf(rate(i));
     }
   }
   return u;
@@ -202,7 +197,7 @@ std::vector<SwitchEvent> FindSwitchingZeros(const Vehicle& v, const std::vector<
   std::vector<SwitchEvent> zeros;
   samples_per_piece = std::max(samples_per_piece, 1);
   for (int i = 0; i < 2; ++i) {
-    if (!Drives(v, i)) continue;
+    if (!core::DrivesControl(v.model, i)) continue;
     double t_prev = 0.0, s_prev = 0.0;
     bool have_prev = false;
     for (const DensePiece& piece : pieces) {
@@ -275,16 +270,16 @@ ExtremalTrajectory IntegrateExtremal(const Vehicle& v, const State& x0, const Co
     const Eigen::Vector2d S = G.transpose() * lambda;
     bool determined = true;
     if (first) {
-      for (int i = 0; i < 2; ++i) u(i) = Drives(v, i) ? -SignOf(S(i)) : 0.0;
+      for (int i = 0; i < 2; ++i) u(i) = core::DrivesControl(v.model, i) ? -SignOf(S(i)) : 0.0;
       for (int i = 0; i < 2; ++i) {
-        if (Drives(v, i) && u(i) == 0.0) u(i) = 1.0;  // provisional; fixed from the rate below
+        if (core::DrivesControl(v.model, i) && u(i) == 0.0) u(i) = 1.0;  // provisional; fixed from the rate below
       }
     }
     for (int pass = 0; pass < 2; ++pass) {
       const Costate rate = CostateDerivative(v, x, lambda, u);
       const Eigen::Vector2d dS = SwitchingRateFrom(v, x, lambda, rate, G);
       for (int i = 0; i < 2; ++i) {
-        if (!Drives(v, i)) continue;
+        if (!core::DrivesControl(v.model, i)) continue;
         const double scale = lambda.norm() * G.col(i).norm() + 1e-300;
         if (std::abs(S(i)) > 1e-13 * scale) {
           u(i) = -SignOf(S(i));
@@ -374,7 +369,7 @@ ExtremalTrajectory IntegrateExtremal(const Vehicle& v, const State& x0, const Co
     switching_at(z_new, f_new, &S1, &dS1);
     bool suspect = false;
     for (int i = 0; i < 2 && !suspect; ++i) {
-      if (!Drives(v, i)) continue;
+      if (!core::DrivesControl(v.model, i)) continue;
       if (u(i) * S1(i) > 0.0) {
         suspect = true;
         break;
@@ -399,7 +394,7 @@ ExtremalTrajectory IntegrateExtremal(const Vehicle& v, const State& x0, const Co
     int event_control = -1;
     if (suspect) {
       for (int i = 0; i < 2; ++i) {
-        if (!Drives(v, i)) continue;
+        if (!core::DrivesControl(v.model, i)) continue;
         auto g = [&](double tt) {
           const Vec8 zz = dense(tt);
           return u(i) * (DrivenControlInput(v, zz.head<4>()).col(i).dot(zz.tail<4>()));
@@ -443,7 +438,7 @@ ExtremalTrajectory IntegrateExtremal(const Vehicle& v, const State& x0, const Co
       // singular arc) the control keeps its flipped value; the verification reports it.
       (void)choose_controls(z, false);
       for (int i = 0; i < 2; ++i) {
-        if (Drives(v, i) && u(i) != before(i)) {
+        if (core::DrivesControl(v.model, i) && u(i) != before(i)) {
           SwitchEvent ev;
           ev.time = t;
           ev.control = i;

@@ -288,9 +288,6 @@ void ComputeSensitivity(const Vehicle& v, const State& x0, int sign1, const doub
 // ---------------------------------------------------------------------------------------
 // Problem helpers.
 
-bool DrivesU1(Model m) { return core::DrivesControl(m, 0); }
-bool DrivesU2(Model m) { return core::DrivesControl(m, 1); }
-
 void ValidateSign(int sign, const char* name) {
   if (sign != 1 && sign != -1) {
     ThrowInvalid(std::string(name) + " initial sign must be +1 or -1, got " + std::to_string(sign));
@@ -306,11 +303,11 @@ void ValidateStructure(const BangBangStructure& s, Model model) {
                    std::to_string(kMaxSwitchCount) + "], got " + std::to_string(c.switch_count));
     }
   }
-  if (!DrivesU2(model) && s.u2.switch_count != 0) {
+  if (!core::DrivesControl(model, 1) && s.u2.switch_count != 0) {
     ThrowInvalid("model A locks the elbow: u2 is the holding torque, its switch count must be 0, got " +
                  std::to_string(s.u2.switch_count));
   }
-  if (!DrivesU1(model) && s.u1.switch_count != 0) {
+  if (!core::DrivesControl(model, 0) && s.u1.switch_count != 0) {
     ThrowInvalid("model B locks the shoulder: u1 is the holding torque, its switch count must be 0, got " +
                  std::to_string(s.u1.switch_count));
   }
@@ -1159,7 +1156,7 @@ SwitchingSignCheck CheckSwitchingSigns(const SwitchingTimeProblem& problem, cons
   // lambda at both ends of each piece: lambda(end_k) = Phi(t_f, end_k)^T lambda(t_f) and
   // lambda(start_k) = Phi_k^T lambda(end_k), walking back from t_f. Both ends are checked with
   // the piece's control, so a wrong sign on a short last (or first) arc is seen at t_f (or 0).
-  const bool drives[2] = {DrivesU1(v.model), DrivesU2(v.model)};
+  const bool drives[2] = {core::DrivesControl(v.model, 0), core::DrivesControl(v.model, 1)};
   std::vector<Eigen::Vector2d> switching_start(n), switching_end(n);
   auto switching_at = [&](const State& x, const State& lam) {
     Eigen::Vector2d h;

@@ -1,6 +1,6 @@
 // The planner's necessary conditions, re-checked in tests from a PlanSummary with the
-// library's public pieces (not with the planner's own verification). Shared by the planner's
-// test executables.
+// library's public pieces (not with the planner's own verification), and the problems the
+// tests pose. Shared by the planner's test executables.
 #pragma once
 
 #include "retarget/core/propagate.hpp"
@@ -10,12 +10,27 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 namespace retarget::planner::testing_support {
 
 using core::Model;
 using core::State;
+
+inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// The paper's vehicle of `model`, Psi in degrees, distance R, from x0 (rest at zero angles).
+inline PlanningProblem Problem(Model model, double psi_deg, double distance = 100.0,
+                               const State& x0 = State::Zero()) {
+  PlanningProblem p;
+  p.vehicle.model = model;
+  p.target.angle_rad = psi_deg * kPi / 180.0;
+  p.target.distance = distance;
+  p.initial_state = x0;
+  return p;
+}
 
 // Every necessary condition, re-checked from the summary with the library's public pieces
 // (not with the planner's own verification):

@@ -23,19 +23,11 @@ namespace {
 using core::Model;
 using core::State;
 using testing_support::ExpectNecessaryConditions;
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kInf = std::numeric_limits<double>::infinity();
+using testing_support::kInf;
+using testing_support::kPi;
+using testing_support::Problem;
 
 double Deg(double d) { return d * kPi / 180.0; }
-
-PlanningProblem Problem(Model model, double psi_deg, double distance = 100.0) {
-  PlanningProblem p;
-  p.vehicle.model = model;
-  p.target.angle_rad = Deg(psi_deg);
-  p.target.distance = distance;
-  return p;
-}
 
 
 // ---------------------------------------------------------------------------------------------

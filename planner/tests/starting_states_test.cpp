@@ -23,9 +23,9 @@ namespace {
 using core::Model;
 using core::State;
 using testing_support::ExpectNecessaryConditions;
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kInf = std::numeric_limits<double>::infinity();
+using testing_support::kInf;
+using testing_support::kPi;
+using testing_support::Problem;
 
 // No wall-time budget: the figures checked here must not depend on the machine's speed (under
 // AddressSanitizer a moving-state solve takes several seconds, past the default 2 s budget).
@@ -33,15 +33,6 @@ PlanSummary SolveUnbounded(const PlanningProblem& p) {
   PlannerOptions unbounded;
   unbounded.max_solve_time_ms = 0.0;
   return planner::Solve(p, unbounded);
-}
-
-PlanningProblem Problem(Model model, double psi_deg, double distance, const State& x0) {
-  PlanningProblem p;
-  p.vehicle.model = model;
-  p.target.angle_rad = psi_deg * kPi / 180.0;
-  p.target.distance = distance;
-  p.initial_state = x0;
-  return p;
 }
 
 // Random targets as the benchmark draws them: Psi uniform in [-180, 180] deg, R log-uniform in
