@@ -619,6 +619,9 @@ Outputs Executor::Continue(VehicleTrack& track, const Schedule& schedule, double
         Execution::Flown{e.segments, e.command_end_time, e.predicted_state, e.predicted_time, e.anchored, e.anchored_at};
   }
   e.restoring = false;
+  // The first command of this execution (its own schedule arrived late, so this re-plan flies
+  // first): until t0 the plant flies what it had, another request's torques, not ours.
+  if (e.command_id == 0) e.torques_known_from = std::max(e.torques_known_from, t0);
   Command command = MakeCommand(id, track, schedule, t0);
   e.command_made_from = e.replan_made_from;
   e.command_is_replan = true;

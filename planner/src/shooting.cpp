@@ -424,8 +424,13 @@ SolveOutcome SolveNewton(ResidualFunction& F, const Eigen::VectorXd& p0,
     if (!accepted && jacobian_fresh) {
       // Minimum-norm step: where the system is rank-deficient (e.g. no switch left, so some
       // costate directions do not affect the residual) it takes the smallest correction.
-      Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(J);
+      // The threshold is set before the decomposition: set after it, it changes rank() but not
+      // the factors, and solve() then applies Householder coefficients that were never
+      // computed (uninitialised memory, seen by valgrind: the same solve gave different
+      // iteration counts from call to call).
+      Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(J.rows(), J.cols());
       cod.setThreshold(1e-10);
+      cod.compute(J);
       accepted = line_search(cod.solve(-out.r));
     }
     if (!accepted && jacobian_fresh) {

@@ -1,5 +1,6 @@
 // An energy lower bound on the time any control needs to turn link 2 by a given angle and
-// end at rest (models C and D), used to skip a turn direction that cannot win.
+// end at rest (models C and D). Built to let the cold search skip a turn direction that cannot
+// win; not wired in (docs/PLANNER_CONVERGENCE.md says why), tested on its own.
 //
 // The models have no potential energy, so the kinetic energy E = q'^T M(theta2) q' / 2
 // changes only by the power of the joint torques: dE/dt = q'^T B u, with |u_i| <= 1 and B's

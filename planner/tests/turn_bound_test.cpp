@@ -1,5 +1,5 @@
-// The energy lower bound of a turn of link 2 (planner/src/turn_bound.hpp) and the turn
-// direction it lets the cold search skip.
+// The energy lower bound of a turn of link 2 (planner/src/turn_bound.hpp), and the planner's
+// determinism.
 #include "retarget/planner/planner.hpp"
 
 #include "../src/turn_bound.hpp"
@@ -73,29 +73,29 @@ TEST(TurnLowerBound, ZeroForNoTurnAndForTheOneAxisModels) {
   EXPECT_EQ(detail::TurnLowerBound(v, core::State::Zero(), kPi), 0.0);
 }
 
-TEST(ColdSearch, ASmallCorrectionSkipsTheFullTurnTheOtherWayRound) {
-  // The executor's end correction: nearly at rest, nearly on target. The other way round is a
-  // full revolution, which the bound shows slower than the small correction found first; the
-  // search of both directions then costs what the search of one does, and finds the same plan.
+TEST(Determinism, TheSameSolveTwiceDoesTheSameWork) {
+  // A small correction of model D whose Newton iterations take the minimum-norm step of a
+  // rank-deficient Jacobian (shooting.cpp). That step's decomposition had its threshold set
+  // after the factorisation, so solve() read Householder coefficients never computed: the same
+  // solve gave 1738, 1714, 1714, 1738 integrations in four calls (valgrind: uninitialised
+  // heap). Now every call repeats the first.
+  PlanningProblem p;
+  p.vehicle.model = Model::D;
+  p.target = core::Target{kPi / 2.0, std::numeric_limits<double>::infinity()};
   std::mt19937 rng(7u);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  for (Model model : {Model::C, Model::D}) {
-    for (int k = 0; k < 4; ++k) {
-      PlanningProblem p;
-      p.vehicle.model = model;
-      p.target = core::Target{kPi / 2.0, std::numeric_limits<double>::infinity()};
-      const double x1 = 0.3 + 0.5 * unit(rng);
-      p.initial_state << x1, 5e-4 * unit(rng), kPi / 2.0 - x1 + 2e-4 * unit(rng), 5e-4 * unit(rng);
-      PlannerOptions one = Unbounded();
-      one.search_all_candidates = false;
-      const PlanSummary both = Solve(p, Unbounded());
-      const PlanSummary single = Solve(p, one);
-      SCOPED_TRACE(both.BriefReport());
-      ASSERT_TRUE(both.IsOptimal()) << both.FullReport();
-      ASSERT_TRUE(single.IsOptimal()) << single.FullReport();
-      EXPECT_NEAR(both.final_time, single.final_time, 1e-12);
-      EXPECT_EQ(both.integrations, single.integrations) << "the other way round was searched";
-    }
+  for (int k = 0; k < 6 * 4; ++k) unit(rng);  // C's four cases and D's first two, then D's third
+  const double x1 = 0.3 + 0.5 * unit(rng);
+  p.initial_state << x1, 5e-4 * unit(rng), kPi / 2.0 - x1 + 2e-4 * unit(rng), 5e-4 * unit(rng);
+  PlannerOptions o = Unbounded();
+  o.search_all_candidates = false;  // the shorter turn only: the path that met the bug
+  const PlanSummary first = Solve(p, o);
+  ASSERT_TRUE(first.IsOptimal()) << first.FullReport();
+  for (int call = 0; call < 4; ++call) {
+    const PlanSummary again = Solve(p, o);
+    EXPECT_EQ(again.integrations, first.integrations) << "call " << call;
+    EXPECT_EQ(again.iterations, first.iterations) << "call " << call;
+    EXPECT_EQ(again.final_time, first.final_time) << "call " << call;
   }
 }
 
