@@ -29,14 +29,20 @@ if(BUILD_TESTING)
     tests/extremal_test.cpp
     tests/planner_test.cpp
     tests/global_minimum_test.cpp
-    tests/failure_kind_test.cpp
-    tests/turn_bound_test.cpp
     tests/stop_test.cpp
   )
   target_link_libraries(retarget_planner_test PRIVATE retarget_planner GTest::gtest_main)
   add_test(NAME planner.solver COMMAND retarget_planner_test)
-  # Under AddressSanitizer (CI's second pass) this executable takes about 4 minutes.
-  set_tests_properties(planner.solver PROPERTIES LABELS unit TIMEOUT 480)
+  # Under AddressSanitizer (CI's second pass) this executable took about 4 minutes in stop 18;
+  # stop 19's clean-clone ASan pass ran it past 480 s beside planner.starting_states (2 cores).
+  set_tests_properties(planner.solver PROPERTIES LABELS unit TIMEOUT 900)
+
+  # Failure kinds, the energy bound of a turn, determinism (stop 19): their own executable, so
+  # that under AddressSanitizer they run beside planner.solver rather than inside it.
+  add_executable(retarget_planner_bounds_test tests/failure_kind_test.cpp tests/turn_bound_test.cpp)
+  target_link_libraries(retarget_planner_bounds_test PRIVATE retarget_planner GTest::gtest_main)
+  add_test(NAME planner.bounds COMMAND retarget_planner_bounds_test)
+  set_tests_properties(planner.bounds PROPERTIES LABELS unit TIMEOUT 600)
 
   # Issue 8's starting states (rest at any angles, moving): samples of the benchmark's sets.
   add_executable(retarget_starting_states_test tests/starting_states_test.cpp)
