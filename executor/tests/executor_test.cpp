@@ -118,6 +118,39 @@ TEST(Executor, NominalScheduleCompletesWithAchievedTimeAndTinyError) {
   EXPECT_TRUE(ex.OnSchedule(s, wall).commands.empty());
 }
 
+TEST(Executor, ASingularArcPlanWithSegmentsIsFlownAndOneWithoutIsNot) {
+  // The planner labels a plan singular_arc (not optimal) when bang-bang chatters towards a
+  // singular arc; with segments it meets its end conditions and is flown to completion.
+  // A singular_arc answer without segments is the planner's failure: nothing is commanded.
+  Executor ex({{"sc-a", ModelA()}}, Options());
+  FakePlant plant;
+  double wall = 0.0;
+  ex.OnTelemetry(plant.Step(0.01), wall);
+  Schedule empty = BangBangA(6, kPi / 2);
+  empty.optimal = false;
+  empty.singular_arc = true;
+  empty.segments.clear();
+  EXPECT_FALSE(empty.Flyable());
+  EXPECT_TRUE(ex.OnSchedule(empty, wall).commands.empty());
+  Schedule s = BangBangA(7, kPi / 2);
+  s.optimal = false;
+  s.singular_arc = true;
+  ASSERT_TRUE(s.Flyable());
+  Outputs out = ex.OnSchedule(s, wall);
+  ASSERT_EQ(out.commands.size(), 1u);
+  Fly(ex, plant, out.commands[0]);
+  std::optional<StatusUpdate> final_status;
+  for (int i = 0; i < 500 && !final_status; ++i) {
+    wall += 0.01;
+    for (const auto& st : ex.OnTelemetry(plant.Step(0.01), wall).statuses) {
+      if (st.state != RequestState::kExecuting) final_status = st;
+    }
+  }
+  ASSERT_TRUE(final_status);
+  EXPECT_EQ(final_status->state, RequestState::kCompleted) << final_status->reason;
+  EXPECT_EQ(final_status->request_id, 7u);
+}
+
 TEST(Executor, ModelMismatchTriggersBoundedReplansThenAborts) {
   ExecutorOptions o = Options();
   o.max_replans = 2;

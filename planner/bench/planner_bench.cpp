@@ -16,8 +16,10 @@
 //          Planner solves the angles in order (its predecessor 1 deg away is cached); for the
 //          random set the cache is cleared, the same target 1 deg away is solved untimed, then
 //          the target is solved and timed.
-// Figures: convergence rate (PlanSummary::IsOptimal), median / 99th percentile / max solve
-// time (PlanSummary::solve_time_ms), integrations per solve, and the ratio of solve time to
+// Figures: convergence rate (PlanSummary::IsOptimal), the flyable share (PlanSummary::IsFlyable:
+// optimal, or a singular_arc plan whose schedule meets the end conditions), median / 99th
+// percentile / max solve time (PlanSummary::solve_time_ms), integrations per solve, and the
+// ratio of solve time to
 // one integration of the state-costate system (IntegrateExtremal from the solution's
 // initial costate over [0, t_f], timed here, best of 3). Every failure is listed.
 //
@@ -58,6 +60,7 @@ struct Record {
   std::string mode; // "cold" or "warm"
   Target target;
   bool optimal = false;
+  bool flyable = false;  // PlanSummary::IsFlyable: optimal, or a singular_arc plan with segments
   std::string status;
   std::string message;
   double solve_ms = 0.0;  // PlanSummary::solve_time_ms
@@ -122,6 +125,7 @@ Record MakeRecord(const std::string& set, const std::string& mode, const Target&
   r.mode = mode;
   r.target = t;
   r.optimal = s.IsOptimal();
+  r.flyable = s.IsFlyable();
   r.status = std::string(planner::PlanStatusName(s.status));
   r.message = s.message;
   r.solve_ms = s.solve_time_ms;
@@ -135,7 +139,7 @@ Record MakeRecord(const std::string& set, const std::string& mode, const Target&
 
 struct Row {
   std::string label;
-  int n = 0, optimal = 0, warm_hits = 0, time_limit = 0;
+  int n = 0, optimal = 0, flyable = 0, warm_hits = 0, time_limit = 0;
   double median_ms = 0, p99_ms = 0, max_ms = 0, integrations = 0, integration_us = 0, ratio = 0;
   double max_wall_ms = 0;  // the slowest call timed from outside
 };
@@ -148,6 +152,7 @@ Row Summarise(const std::string& label, const std::vector<Record>& records) {
   for (const Record& r : records) {
     ++row.n;
     row.optimal += r.optimal ? 1 : 0;
+    row.flyable += r.flyable ? 1 : 0;
     row.warm_hits += r.warm_started ? 1 : 0;
     row.time_limit += r.status == "time_limit" ? 1 : 0;
     row.max_wall_ms = std::max(row.max_wall_ms, r.wall_ms);
@@ -168,8 +173,8 @@ Row Summarise(const std::string& label, const std::vector<Record>& records) {
 }
 
 void PrintRow(const Row& r) {
-  std::printf("  %-14s %6d %8.2f%% %9.3f %9.3f %9.3f %10.1f %10.1f %9.0f %7d\n", r.label.c_str(), r.n,
-              r.n ? 100.0 * r.optimal / r.n : 0.0, r.median_ms, r.p99_ms, r.max_ms, r.integrations,
+  std::printf("  %-14s %6d %8.2f%% %8.2f%% %9.3f %9.3f %9.3f %10.1f %10.1f %9.0f %7d\n", r.label.c_str(), r.n,
+              r.n ? 100.0 * r.optimal / r.n : 0.0, r.n ? 100.0 * r.flyable / r.n : 0.0, r.median_ms, r.p99_ms, r.max_ms, r.integrations,
               r.integration_us, r.ratio, r.warm_hits);
 }
 
@@ -351,10 +356,10 @@ int Run(int argc, char** argv) {
                    peak2};
     std::printf("\nModel %s (peak rates of the 180 deg slew: %.4f, %.4f)\n",
                 std::string(retarget::core::ModelName(model)).c_str(), peak1, peak2);
-    std::printf("  %-16s %6s %9s %9s %9s %9s %10s %10s %9s %7s\n", "set", "solves", "optimal", "median", "p99",
-                "max", "integr.", "1 integr.", "solve /", "warm");
-    std::printf("  %-16s %6s %9s %9s %9s %9s %10s %10s %9s %7s\n", "", "", "", "ms", "ms", "ms", "/solve", "us",
-                "1 integr.", "starts");
+    std::printf("  %-16s %6s %9s %9s %9s %9s %9s %10s %10s %9s %7s\n", "set", "solves", "optimal", "flyable",
+                "median", "p99", "max", "integr.", "1 integr.", "solve /", "warm");
+    std::printf("  %-16s %6s %9s %9s %9s %9s %9s %10s %10s %9s %7s\n", "", "", "", "", "ms", "ms", "ms", "/solve",
+                "us", "1 integr.", "starts");
     for (const Row* r : {&rows.sweep_cold, &rows.sweep_warm, &rows.random_cold, &rows.random_warm,
                          &rows.rest_angle_cold, &rows.moving_cold}) {
       if (r->n > 0) PrintRow(*r);
@@ -374,8 +379,8 @@ int Run(int argc, char** argv) {
       for (const Record& r : *set) {
         if (!r.optimal) {
           const retarget::core::State& x = r.target.initial_state;
-          std::printf("  FAILURE %s %s %s Psi=%.6f deg R=%s x0=%.17g,%.17g,%.17g,%.17g: %s (%.1f ms) -- %s\n",
-                      std::string(retarget::core::ModelName(model)).c_str(), r.set.c_str(), r.mode.c_str(),
+          std::printf("  %s %s %s %s Psi=%.6f deg R=%s x0=%.17g,%.17g,%.17g,%.17g: %s (%.1f ms) -- %s\n",
+                      r.flyable ? "NOT OPTIMAL, FLYABLE" : "FAILURE", std::string(retarget::core::ModelName(model)).c_str(), r.set.c_str(), r.mode.c_str(),
                       r.target.psi_deg, DistanceText(r.target.distance).c_str(), x(0), x(1), x(2), x(3),
                       r.status.c_str(), r.solve_ms, r.message.c_str());
         }
@@ -429,14 +434,14 @@ int Run(int argc, char** argv) {
       std::fprintf(stderr, "retarget_bench_planner: cannot write %s\n", csv_path.c_str());
       return 2;
     }
-    csv << "model,set,mode,psi_deg,distance,status,optimal,solve_ms,integrations,warm_started,tf,integration_us,x1,x2,x3,x4\n";
+    csv << "model,set,mode,psi_deg,distance,status,optimal,solve_ms,integrations,warm_started,tf,integration_us,x1,x2,x3,x4,flyable\n";
     csv.precision(12);
     for (const Record& r : all) {
       csv << r.set << "," << r.mode << "," << r.target.psi_deg << "," << DistanceText(r.target.distance) << ","
           << r.status << "," << (r.optimal ? 1 : 0) << "," << r.solve_ms << "," << r.integrations << ","
           << (r.warm_started ? 1 : 0) << "," << r.final_time << "," << r.integration_us;
       for (int i = 0; i < 4; ++i) csv << "," << r.target.initial_state(i);
-      csv << "\n";
+      csv << "," << (r.flyable ? 1 : 0) << "\n";
     }
   }
   return 0;

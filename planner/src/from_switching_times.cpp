@@ -58,4 +58,25 @@ std::vector<Guess> GuessesFromStructureSearch(const core::Vehicle& vehicle, cons
   return guesses;
 }
 
+std::vector<core::TorqueSegment> SegmentsOf(const BangBangSchedule& schedule, core::Model model, double sign) {
+  std::vector<double> times = schedule.u1.switch_times;
+  times.insert(times.end(), schedule.u2.switch_times.begin(), schedule.u2.switch_times.end());
+  times.push_back(schedule.final_time);
+  std::sort(times.begin(), times.end());
+  std::vector<core::TorqueSegment> segments;
+  double start = 0.0;
+  for (double end : times) {
+    if (!(end > start)) continue;
+    const core::Control u = schedule.ControlAt(0.5 * (start + end));
+    core::TorqueSegment seg;
+    seg.start_time = start;
+    seg.end_time = end;
+    seg.u1 = core::DrivesControl(model, 0) ? sign * u(0) : 0.0;
+    seg.u2 = core::DrivesControl(model, 1) ? sign * u(1) : 0.0;
+    segments.push_back(seg);
+    start = end;
+  }
+  return segments;
+}
+
 }  // namespace retarget::planner::detail

@@ -11,6 +11,7 @@
 // comes out is verified like every other extremal: the STO only chooses where Newton starts.
 #pragma once
 
+#include "retarget/core/propagate.hpp"
 #include "retarget/planner/switching_time_optimizer.hpp"
 #include "solver.hpp"
 
@@ -29,5 +30,10 @@ Guess GuessFromSchedule(const BangBangSchedule& schedule, const SwitchingSignChe
 std::vector<Guess> GuessesFromStructureSearch(const core::Vehicle& vehicle, const core::State& initial_state,
                                               const core::Target& target, const StructureSearchSummary& search,
                                               int max_guesses);
+
+/// The schedule as torque segments (constant controls between consecutive distinct switch
+/// times, plan time), each control multiplied by `sign` (-1 maps the canonical frame's mirror
+/// back); controls the model does not drive are 0.
+std::vector<core::TorqueSegment> SegmentsOf(const BangBangSchedule& schedule, core::Model model, double sign = 1.0);
 
 }  // namespace retarget::planner::detail

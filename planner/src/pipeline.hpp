@@ -172,5 +172,13 @@ class Plausibility {
 // --- summary.cpp ----------------------------------------------------------------------------
 /// Fills the summary (original frame) from a verified extremal.
 void FillSummary(const Frame& frame, const Verified& v, const PlannerOptions& o, PlanSummary* s);
+/// Fills the plan fields of the summary (original frame) from a converged switching-time
+/// solution in the canonical frame: t_f, controls, segments, the end state integrated afresh,
+/// its residuals, the recovered costates and the trajectory samples. Status and message are
+/// left to the caller. False (summary untouched) unless the schedule, re-integrated after
+/// merging arcs shorter than min_segment_duration, meets (11), (12) to boundary_tolerance
+/// and points at the target.
+bool FillSummaryFromSchedule(const Frame& frame, const SwitchingTimeSummary& sto, const PlannerOptions& o,
+                             PlanSummary* s);
 
 }  // namespace retarget::planner::detail

@@ -375,6 +375,23 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
                     std::string(PlanStatusName(best->status)) + ": " + best->message + ")";
     best->status = PlanStatus::kTimeLimit;
   }
+  // Bang-bang chatters towards a singular arc (Eq. (21)): no bang-bang plan is minimal and the
+  // intermediate torque is not computed, but the search's fastest schedule meets (11), (12)
+  // (integrated afresh) and is flown rather than none, labelled singular_arc, as for a stop.
+  // Seen from rest with the elbow folded past about 2.1 rad (docs/PLANNER_CONVERGENCE.md).
+  if (!one_axis && plausibility.Chatters() && !(best && best->status == PlanStatus::kOptimal) &&
+      detail::FillSummaryFromSchedule(frame, plausibility.Search()->best, options, &summary)) {
+    const StructureSearchSummary& search = *plausibility.Search();
+    summary.status = PlanStatus::kSingularArc;
+    summary.method = "switching-time structure search: bang-bang approximation of a singular arc";
+    summary.message = "bang-bang chatters towards a singular arc: the structure search's inserted switch pairs keep "
+                      "shortening t_f (to " + Num(search.best.final_time, 10) + ") while Pontryagin's signs (18) "
+                      "still fail by " + Num(search.best.sign_check.violation, 3) +
+                      "; this schedule meets the boundary conditions and is flyable, but it is not proven minimal" +
+                      (best ? " (the best extremal: " + std::string(PlanStatusName(best->status)) + ": " + best->message + ")"
+                            : std::string(" (no extremal verified)"));
+    return finish();
+  }
   if (!best) {
     summary.status = deadline.Expired() ? PlanStatus::kTimeLimit
                      : failures.SingularArc() || plausibility.Chatters() ? PlanStatus::kSingularArc

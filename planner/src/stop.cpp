@@ -1,6 +1,7 @@
 // Brake to rest: see stop.hpp for the method.
 #include "stop.hpp"
 
+#include "from_switching_times.hpp"
 #include "momentum_bound.hpp"
 
 #include "retarget/planner/extremal.hpp"
@@ -51,26 +52,6 @@ BangBangSchedule OneAxisStop(const core::Vehicle& v, const core::State& x) {
   }
   return s;
 }
-
-void FillSegments(const BangBangSchedule& s, Model model, PlanSummary* out) {
-  std::vector<double> times = s.u1.switch_times;
-  times.insert(times.end(), s.u2.switch_times.begin(), s.u2.switch_times.end());
-  times.push_back(s.final_time);
-  std::sort(times.begin(), times.end());
-  double start = 0.0;
-  for (double end : times) {
-    if (!(end > start)) continue;
-    const core::Control u = s.ControlAt(0.5 * (start + end));
-    core::TorqueSegment seg;
-    seg.start_time = start;
-    seg.end_time = end;
-    seg.u1 = core::DrivesControl(model, 0) ? u(0) : 0.0;
-    seg.u2 = core::DrivesControl(model, 1) ? u(1) : 0.0;
-    out->segments.push_back(seg);
-    start = end;
-  }
-}
-
 
 }  // namespace
 
@@ -215,7 +196,7 @@ PlanSummary SolveStop(const PlanningProblem& problem, const PlannerOptions& opti
   out.u2_initial = core::DrivesControl(v.model, 1) ? schedule.u2.initial_sign : 0.0;
   if (core::DrivesControl(v.model, 0)) out.u1_switch_times = schedule.u1.switch_times;
   if (core::DrivesControl(v.model, 1)) out.u2_switch_times = schedule.u2.switch_times;
-  FillSegments(schedule, v.model, &out);
+  out.segments = SegmentsOf(schedule, v.model);
 
   // The schedule's own residuals, re-integrated.
   try {

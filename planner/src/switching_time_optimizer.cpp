@@ -688,6 +688,127 @@ bool StationarityCheckFails(const SwitchingTimeProblem& problem, const BangBangS
   return !(summary.stationarity_residual <= options.stationarity_tolerance);
 }
 
+// Newton's method on the KKT conditions of the fixed-structure problem, from where SLSQP
+// stopped: unknowns z (switch times, t_f) and the multipliers nu of the equalities c(z) = 0,
+//     F(z, nu) = (grad t_f + J(z)^T nu, c(z)) = 0,  J = dc/dz (the exact sensitivities),
+// stepped with the KKT matrix [[W, J^T], [J, 0]], W = sum_k nu_k d^2 c_k / dz^2 by forward
+// differences of J^T nu (one sensitivity integration per unknown). SLSQP's quasi-Newton model
+// stalls on ill-conditioned structures (a narrow switch pair: a step that moves the pair's
+// times by 1e-9 changes x(t_f) by 1e-3) and stops at FTOL with the constraints met to only
+// 1e-5..1e-8; Newton converges quadratically there. It converges to any KKT point, so the
+// answer is kept only as a minimum: the ordering holds, and the Hessian of the Lagrangian
+// projected on the null space of J is positive semidefinite (second-order condition).
+// Returns true with z polished; false (z unchanged) otherwise. `evaluations` counts the
+// sensitivity integrations.
+// SLSQP's stopping points farther than this from feasibility are not polished (Newton
+// would wander to another structure's solution, or fail at a cost).
+constexpr double kPolishResidual = 1e-3;
+
+bool PolishKkt(const SwitchingTimeProblem& problem, const SwitchingTimeOptions& options,
+               std::vector<double>& z_io, double time_left_ms, int* evaluations) {
+  const auto start = std::chrono::steady_clock::now();
+  StoEvaluator evaluator(problem, options);
+  const int nz = evaluator.Dimension(), m = evaluator.EqualityCount();
+  const int n1 = problem.structure.u1.switch_count;
+  if (static_cast<int>(z_io.size()) != nz || m == 0) return false;
+  evaluator.SetBranch(z_io.data());
+  std::vector<double> res(m), grad(static_cast<size_t>(m) * nz);
+  auto evaluate = [&](const std::vector<double>& z, Eigen::VectorXd& c, Eigen::MatrixXd& J) {
+    const Evaluation& ev = evaluator.Evaluate(z.data());
+    if (!ev.ok) return false;
+    evaluator.Equalities(ev, res.data(), grad.data());
+    c = Eigen::Map<const Eigen::VectorXd>(res.data(), m);
+    J = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(grad.data(), m, nz);
+    return true;
+  };
+  // Switch times ascending per control, in [0, t_f] (the STO's inequality constraints).
+  auto ordered = [&](const std::vector<double>& z) {
+    auto control_ok = [&](int offset, int n) {
+      double prev = 0.0;
+      for (int i = 0; i < n; ++i) {
+        if (!(z[offset + i] >= prev)) return false;
+        prev = z[offset + i];
+      }
+      return prev <= z[nz - 1];
+    };
+    return z[nz - 1] > 0.0 && control_ok(0, n1) && control_ok(n1, nz - 1 - n1);
+  };
+  Eigen::VectorXd e_tf = Eigen::VectorXd::Zero(nz);
+  e_tf(nz - 1) = 1.0;
+  std::vector<double> z = z_io;
+  Eigen::VectorXd c;
+  Eigen::MatrixXd J;
+  const int before = evaluator.evaluations();
+  auto done = [&](bool ok) {
+    if (evaluations) *evaluations += evaluator.evaluations() - before;
+    if (ok) z_io = z;
+    return ok;
+  };
+  if (!ordered(z) || !evaluate(z, c, J)) return done(false);
+  Eigen::VectorXd nu = J.transpose().colPivHouseholderQr().solve(-e_tf);
+  auto residual_norm = [&](const Eigen::VectorXd& cc, const Eigen::MatrixXd& JJ, const Eigen::VectorXd& nn) {
+    return std::sqrt((e_tf + JJ.transpose() * nn).squaredNorm() + cc.squaredNorm());
+  };
+  constexpr int kMaxIterations = 12;
+  Eigen::MatrixXd W(nz, nz);
+  for (int iteration = 0;; ++iteration) {
+    const double stationarity = (e_tf + J.transpose() * nu).norm();
+    // W by forward differences of J^T nu (needed for the step and the second-order check).
+    const Eigen::VectorXd g0 = J.transpose() * nu;
+    for (int j = 0; j < nz; ++j) {
+      std::vector<double> zh = z;
+      const double h = 1e-7 * std::max(1.0, z[nz - 1]);
+      zh[j] += (j == nz - 1 || zh[j] + h <= z[nz - 1]) ? h : -h;
+      Eigen::VectorXd ch;
+      Eigen::MatrixXd Jh;
+      if (!evaluate(zh, ch, Jh)) return done(false);
+      W.col(j) = (Jh.transpose() * nu - g0) / (zh[j] - z[j]);
+    }
+    W = 0.5 * (W + W.transpose()).eval();
+    if (c.lpNorm<Eigen::Infinity>() <= 0.01 * options.constraint_tolerance &&
+        stationarity <= 1e-3 * options.stationarity_tolerance) {
+      // Second-order condition on the null space of J (a minimum, not a saddle or maximum).
+      const Eigen::FullPivLU<Eigen::MatrixXd> lu(J);
+      if (lu.rank() < nz) {
+        const Eigen::MatrixXd Z = lu.kernel();
+        const Eigen::MatrixXd reduced = Z.transpose() * W * Z;
+        const double smallest = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(0.5 * (reduced + reduced.transpose()))
+                                    .eigenvalues()
+                                    .minCoeff();
+        if (smallest < -1e-6 * std::max(1.0, reduced.norm())) return done(false);
+      }
+      return done(true);
+    }
+    if (iteration >= kMaxIterations || Milliseconds(start) > time_left_ms) return done(false);
+    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(nz + m, nz + m);
+    K.topLeftCorner(nz, nz) = W;
+    K.topRightCorner(nz, m) = J.transpose();
+    K.bottomLeftCorner(m, nz) = J;
+    Eigen::VectorXd F(nz + m);
+    F << e_tf + J.transpose() * nu, c;
+    const Eigen::VectorXd step = K.colPivHouseholderQr().solve(-F);
+    if (!step.allFinite()) return done(false);
+    const double norm0 = residual_norm(c, J, nu);
+    bool accepted = false;
+    for (double alpha = 1.0; alpha >= 1.0 / 64.0 && !accepted; alpha *= 0.5) {
+      std::vector<double> trial = z;
+      for (int j = 0; j < nz; ++j) trial[j] += alpha * step(j);
+      const Eigen::VectorXd nu_trial = nu + alpha * step.tail(m);
+      Eigen::VectorXd c_trial;
+      Eigen::MatrixXd J_trial;
+      if (!ordered(trial) || !evaluate(trial, c_trial, J_trial)) continue;
+      if (residual_norm(c_trial, J_trial, nu_trial) < (1.0 - 1e-4 * alpha) * norm0) {
+        z = std::move(trial);
+        nu = nu_trial;
+        c = std::move(c_trial);
+        J = std::move(J_trial);
+        accepted = true;
+      }
+    }
+    if (!accepted) return done(false);
+  }
+}
+
 // Toggles the sign of a control on [a, b] within [0, tf].
 void FlipInterval(ControlSchedule& c, double a, double b, double tf) {
   if (a <= 0.0) {
@@ -1068,6 +1189,34 @@ SwitchingTimeSummary SolveSwitchingTimes(const SwitchingTimeProblem& problem, co
       summary.message = "feasible local minimum (" + summary.nlopt_result + ")";
     }
     break;
+  }
+  // SLSQP stopped near a solution without meeting the tolerances: Newton on the KKT conditions.
+  const bool near = summary.MaxResidual() <= kPolishResidual;
+  if (near && (summary.status == SwitchingTimeStatus::kConstraintsViolated ||
+               summary.status == SwitchingTimeStatus::kNotStationary ||
+               summary.status == SwitchingTimeStatus::kEvaluationLimit)) {
+    std::vector<double> z = VectorFromSchedule(schedule);
+    int evaluations = 0;
+    const bool polished_ok = PolishKkt(current, options, z, options.max_time_ms - Milliseconds(start), &evaluations);
+    summary.evaluations += evaluations;
+    summary.integrations += evaluations;
+    if (polished_ok) {
+      SwitchingTimeSummary polished = summary;
+      polished.schedule = ScheduleFromVector(current.structure, z);
+      try {
+        Recheck(current, options, polished);
+        const bool collapsed = polished.shortest_arc < options.collapsed_arc_fraction * polished.final_time;
+        if (!collapsed && polished.MaxResidual() <= options.constraint_tolerance && polished.points_at_target &&
+            !StationarityCheckFails(current, polished.schedule, options, polished)) {
+          polished.status = SwitchingTimeStatus::kConverged;
+          polished.message = "feasible local minimum (SLSQP stopped at " + Sci(summary.MaxResidual(), 2) +
+                             " (" + summary.nlopt_result + "); Newton on the KKT conditions from there)";
+          summary = polished;
+        }
+      } catch (const std::exception&) {
+        // The polished point does not integrate: keep SLSQP's verdict.
+      }
+    }
   }
   if (!summary.IsConverged() && have_fallback) {
     const int evaluations = summary.evaluations, integrations = summary.integrations, restarts = summary.restarts;

@@ -5,6 +5,7 @@
 // benchmark (retarget_bench_planner --sets rest_angle,moving), these are samples of them.
 #include "necessary_conditions.hpp"
 #include "retarget/core/dynamics.hpp"
+#include "retarget/core/propagate.hpp"
 #include "retarget/planner/planner.hpp"
 #include "retarget/planner/switching_time_optimizer.hpp"
 
@@ -71,6 +72,23 @@ std::string Describe(const PlanningProblem& p) {
                 std::string(core::ModelName(p.vehicle.model)).c_str(), p.target.angle_rad * 180.0 / kPi,
                 p.target.distance, p.initial_state(0), p.initial_state(1), p.initial_state(2), p.initial_state(3));
   return text;
+}
+
+// A plan flown by the core's RK4 (independent of the planner's integrators) from x0 ends at
+// rest, pointing at the target; its segments are contiguous from 0 to t_f and none is
+// shorter than the merge tolerance.
+void ExpectFliesToTheTarget(const PlanningProblem& p, const PlanSummary& s) {
+  ASSERT_FALSE(s.segments.empty()) << s.FullReport();
+  double end = 0.0;
+  for (const core::TorqueSegment& seg : s.segments) {
+    EXPECT_EQ(seg.start_time, end);
+    EXPECT_GE(seg.end_time - seg.start_time, PlannerOptions{}.min_segment_duration);
+    end = seg.end_time;
+  }
+  EXPECT_NEAR(end, s.final_time, 1e-12);
+  const State xf = core::Propagate(p.vehicle, p.initial_state, 0.0, s.final_time, s.segments, 1e-4);
+  EXPECT_LE(std::max(std::abs(xf(1)), std::abs(xf(3))), 1e-8) << s.FullReport();
+  EXPECT_LE(std::abs(core::PointingError(p.target, xf)), 1e-8) << s.FullReport();
 }
 
 TEST(StartingStates, ModelAIsCheckedNumericallyAlongTheClosedFormsTurn) {
@@ -145,6 +163,7 @@ TEST(StartingStates, ModelCFromRandomMovingStatesIsSolvedOrShownSingular) {
     const PlanSummary s = SolveUnbounded(p);
     if (s.status == PlanStatus::kSingularArc) {
       ++singular;
+      if (s.IsFlyable()) ExpectFliesToTheTarget(p, s);
       continue;
     }
     ExpectNecessaryConditions(p, s);
@@ -155,6 +174,35 @@ TEST(StartingStates, ModelCFromRandomMovingStatesIsSolvedOrShownSingular) {
               "singular_arc\n", problems.size(), optimal, at_bound, singular);
   EXPECT_GE(at_bound, 1);  // the set exercises the bound
   EXPECT_GE(optimal, 18);  // 19 measured; without the momentum bound at most 16
+}
+
+TEST(StartingStates, AFoldedElbowWhoseBangBangChattersIsFlownAsSingularArc) {
+  // From rest with the elbow folded past about 2.1 rad, the fastest bang-bang schedules of C
+  // and D chatter in u1 towards a singular arc: each switch pair the structure search inserts
+  // shortens t_f a little while the signs (18) still fail, and no extremal is verified. The
+  // plan is then the search's fastest schedule, labelled singular_arc (not optimal) and
+  // flyable: it reaches the target, and no schedule of the default structures is faster.
+  // Issue 8's example first; the C case is where e2e.lifecycle's storm left its vehicle.
+  const std::vector<PlanningProblem> cases = {
+      Problem(Model::D, -85.77, 100.0, State(-0.23187154637519655, 0.0, 2.2613698368277615, 0.0)),
+      Problem(Model::D, 56.4148816878, 16.2331, State(-2.4647678774840092, 0.0, 2.2344819066281891, 0.0)),
+      Problem(Model::C, 33.0, 100.0, State(0.0, 0.0, 3.85, 0.0)),
+  };
+  for (const PlanningProblem& p : cases) {
+    SCOPED_TRACE(Describe(p));
+    const PlanSummary s = SolveUnbounded(p);
+    EXPECT_EQ(s.status, PlanStatus::kSingularArc) << s.FullReport();
+    EXPECT_FALSE(s.IsOptimal());
+    EXPECT_TRUE(s.IsFlyable()) << s.FullReport();
+    EXPECT_GT(s.switching_sign_violation, PlannerOptions{}.switching_sign_tolerance);
+    ExpectFliesToTheTarget(p, s);
+    StructureSearchOptions defaults_only;
+    defaults_only.max_refinements = 0;
+    const StructureSearchSummary search =
+        SearchSwitchingStructures(p.vehicle, p.initial_state, p.target, defaults_only);
+    ASSERT_TRUE(search.found);
+    EXPECT_LE(s.final_time, search.best.final_time * (1.0 + 1e-12)) << search.BriefReport();
+  }
 }
 
 TEST(StartingStates, NoOptimalPlanFromAMovingStateIsBeatenByTheSwitchingTimeSearch) {

@@ -8,7 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 #include <limits>
 #include <string>
 
@@ -322,6 +324,47 @@ TEST(SwitchingTimeOptimizer, ReportsViolatedConstraintsInsteadOfTrustingSlsqp) {
   EXPECT_GT(s.MaxResidual(), 1e-3);
   EXPECT_FALSE(s.message.empty());
   EXPECT_GE(s.integrations, 1);
+}
+
+TEST(SwitchingTimeOptimizer, NewtonOnTheKktConditionsFinishesWhereSlsqpStalls) {
+  // Model C from rest with the elbow folded to 1.73 rad: the structure search's best (u1 -1 x2)
+  // fails the signs (18) near t = 0.962, and its refinement inserts a narrow u1 pair there.
+  // From that guess SLSQP stops at FTOL with the constraints met to only ~1e-5..1e-8 (a step
+  // that moves the narrow pair barely changes t_f); Newton on the KKT conditions from there
+  // converges. Without it this solve was constraints_violated (residual 1.5e-5).
+  SwitchingTimeProblem p;
+  p.vehicle = MakeVehicle(Model::C);
+  p.initial_state = State(0.216265900271, 0.0, 1.72803104693, 0.0);
+  p.target = MakeTarget(-8.20349996614, 32.09);
+  p.structure.u1 = {-1, 4};
+  p.structure.u2 = {-1, 1};
+  const double tf = 1.184494615486, w = 1e-3 * tf;
+  SwitchingTimeGuess g;
+  g.final_time = tf;
+  g.u1_switch_times = {0.221091548, 0.813338856, 0.962185 - w, 0.962185 + w};
+  g.u2_switch_times = {0.642697558};
+  const SwitchingTimeSummary s = SolveSwitchingTimes(p, g);
+  ASSERT_TRUE(s.IsConverged()) << s.BriefReport();
+  EXPECT_EQ(s.effective_structure, p.structure) << s.BriefReport();
+  EXPECT_LE(s.MaxResidual(), 1e-10);
+  EXPECT_LE(s.stationarity_residual, 1e-9) << s.BriefReport();
+  // Faster than the two-switch schedule the pair was inserted into (1.184494615486).
+  EXPECT_LT(s.final_time, tf - 1e-6) << s.BriefReport();
+  // The result is a solution, checked independently of the solver: the core's RK4 flies it.
+  std::vector<double> ends = s.schedule.u1.switch_times;
+  ends.insert(ends.end(), s.schedule.u2.switch_times.begin(), s.schedule.u2.switch_times.end());
+  ends.push_back(s.final_time);
+  std::sort(ends.begin(), ends.end());
+  std::vector<core::TorqueSegment> segments;
+  double start = 0.0;
+  for (double end : ends) {
+    const core::Control u = s.schedule.ControlAt(0.5 * (start + end));
+    segments.push_back({start, end, u(0), u(1)});
+    start = end;
+  }
+  const State xf = core::Propagate(p.vehicle, p.initial_state, 0.0, s.final_time, segments, 1e-4);
+  EXPECT_LE(std::abs(core::PointingError(p.target, xf)), 1e-9);
+  EXPECT_LE(std::max(std::abs(xf(1)), std::abs(xf(3))), 1e-9);
 }
 
 TEST(SwitchingTimeOptimizer, AWallTimeCapStopsTheSolveAsTimeLimit) {

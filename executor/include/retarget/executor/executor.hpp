@@ -54,9 +54,12 @@ struct Schedule {
   core::Manoeuvre manoeuvre = core::Manoeuvre::kPoint;
   bool singular_arc = false;           ///< the planner's status was singular_arc
 
-  /// To be flown: optimal, or a stop the planner could not prove minimal (singular arc) that
-  /// still brings the vehicle to rest (planner::PlanSummary::IsFlyable).
-  bool Flyable() const { return optimal || (manoeuvre == core::Manoeuvre::kStop && singular_arc); }
+  /// To be flown: optimal, or a plan the planner could not prove minimal (singular arc) that
+  /// still meets its end conditions: a stop, or a pointing plan with segments
+  /// (planner::PlanSummary::IsFlyable).
+  bool Flyable() const {
+    return optimal || (singular_arc && (manoeuvre == core::Manoeuvre::kStop || !segments.empty()));
+  }
 };
 
 /// One telemetry sample.

@@ -335,11 +335,13 @@ struct PlanSummary {
   double solve_time_ms = 0.0;    ///< wall time of Solve
 
   bool IsOptimal() const { return status == PlanStatus::kOptimal; }
-  /// A plan to fly: optimal, or a stop that is not proven minimal because bang-bang chatters
-  /// towards a singular arc (kSingularArc) but whose schedule still brings the vehicle to rest
-  /// (a brake that is a little slow is better than none).
+  /// A plan to fly: optimal, or not proven minimal because bang-bang chatters towards a
+  /// singular arc (kSingularArc) but with a schedule that meets the boundary conditions: a stop
+  /// that brings the vehicle to rest, or a pointing plan with its segments (a manoeuvre a little
+  /// slow is better than none). A kSingularArc pointing solve without segments is a failure.
   bool IsFlyable() const {
-    return IsOptimal() || (manoeuvre == core::Manoeuvre::kStop && status == PlanStatus::kSingularArc);
+    return IsOptimal() || (status == PlanStatus::kSingularArc &&
+                           (manoeuvre == core::Manoeuvre::kStop || !segments.empty()));
   }
   /// One line: status, t_f, switch counts, residual, |H|, time.
   std::string BriefReport() const;
