@@ -555,6 +555,12 @@ Outputs Executor::Start(VehicleTrack& track, const Schedule& schedule, double wa
     track.execution->from_rest = schedule;
     track.execution->torques_known_from = -std::numeric_limits<double>::infinity();  // at rest, no torque before
 
+  } else if (t0 <= now.sim_time && AtRestAtItsStart(now, schedule)) {
+    // Late, but planned from a rest the vehicle still holds (seen when a slow solve from rest
+    // outlasts the lead): it starts later, as a plan from rest does, instead of a re-plan
+    // that would be as slow and as late.
+    t0 = now.sim_time + start_lead_.Lead();
+    track.execution->from_rest = schedule;
   } else if (t0 <= now.sim_time) {
     return RequestReplan(id, track,
                          "schedule arrived late: starts at sim time " + Fmt(t0) + ", vehicle already at " +
@@ -590,7 +596,12 @@ Outputs Executor::Continue(VehicleTrack& track, const Schedule& schedule, double
                          wall_time);
   }
   const double now = track.latest ? track.latest->sim_time : 0.0;
-  const double t0 = schedule.plan_start_sim_time;
+  double t0 = schedule.plan_start_sim_time;
+  if (t0 >= 0 && t0 <= now && e.command_id == 0 && AtRestAtItsStart(*track.latest, schedule)) {
+    // Late, but nothing of ours flies yet and the vehicle still rests where the re-plan
+    // begins: it starts later unchanged (as in Start).
+    t0 = now + start_lead_.Lead();
+  }
   if (t0 < 0 || t0 <= now) {
     return RequestReplan(id, track,
                          "re-plan arrived late: starts at sim time " + Fmt(t0) + ", vehicle already at " +
@@ -775,6 +786,14 @@ double Executor::DriftAngleTolerance(double since_anchor) const {
                   kDriftSigmas * kSqrt2 *
                       (options_.telemetry_angle_noise_std_rad + options_.telemetry_rate_noise_std * since_anchor));
 }
+bool Executor::AtRestAtItsStart(const TelemetrySample& now, const Schedule& schedule) const {
+  const core::State diff = now.state - schedule.initial_state;
+  const double rest = DriftRateTolerance();
+  return std::max(std::abs(now.state(1)), std::abs(now.state(3))) <= rest &&
+         std::max(std::abs(schedule.initial_state(1)), std::abs(schedule.initial_state(3))) <= rest &&
+         std::max(std::abs(diff(0)), std::abs(diff(2))) <= DriftAngleTolerance(0.0);
+}
+
 double Executor::DriftRateTolerance() const {
   return std::max(options_.drift_rate_tolerance, kDriftSigmas * kSqrt2 * options_.telemetry_rate_noise_std);
 }

@@ -118,10 +118,11 @@ TEST(Executor, NominalScheduleCompletesWithAchievedTimeAndTinyError) {
   EXPECT_TRUE(ex.OnSchedule(s, wall).commands.empty());
 }
 
-TEST(Executor, ASingularArcPlanWithSegmentsIsFlownAndOneWithoutIsNot) {
-  // The planner labels a plan singular_arc (not optimal) when bang-bang chatters towards a
-  // singular arc; with segments it meets its end conditions and is flown to completion.
-  // A singular_arc answer without segments is the planner's failure: nothing is commanded.
+TEST(Executor, ANotProvenMinimalPlanWithSegmentsIsFlownAndOneWithoutIsNot) {
+  // The planner labels a plan singular_arc (bang-bang chatters towards a singular arc) or
+  // feasible (the signs (18) fail) when it cannot prove it minimal; with segments it meets its
+  // end conditions and is flown to completion. Such an answer without segments is the
+  // planner's failure, and so is a non-optimal one of any other status: nothing is commanded.
   Executor ex({{"sc-a", ModelA()}}, Options());
   FakePlant plant;
   double wall = 0.0;
@@ -132,10 +133,20 @@ TEST(Executor, ASingularArcPlanWithSegmentsIsFlownAndOneWithoutIsNot) {
   empty.segments.clear();
   EXPECT_FALSE(empty.Flyable());
   EXPECT_TRUE(ex.OnSchedule(empty, wall).commands.empty());
+  Schedule feasible_only = empty;
+  feasible_only.singular_arc = false;
+  feasible_only.feasible = true;
+  EXPECT_FALSE(feasible_only.Flyable());
   Schedule s = BangBangA(7, kPi / 2);
   s.optimal = false;
   s.singular_arc = true;
   ASSERT_TRUE(s.Flyable());
+  s.singular_arc = false;
+  s.feasible = true;  // the planner's "feasible": not proven minimal, meets its end conditions
+  ASSERT_TRUE(s.Flyable());
+  Schedule failed = s;
+  failed.feasible = false;
+  EXPECT_FALSE(failed.Flyable());
   Outputs out = ex.OnSchedule(s, wall);
   ASSERT_EQ(out.commands.size(), 1u);
   Fly(ex, plant, out.commands[0]);
@@ -149,6 +160,42 @@ TEST(Executor, ASingularArcPlanWithSegmentsIsFlownAndOneWithoutIsNot) {
   ASSERT_TRUE(final_status);
   EXPECT_EQ(final_status->state, RequestState::kCompleted) << final_status->reason;
   EXPECT_EQ(final_status->request_id, 7u);
+}
+
+TEST(Executor, ALateScheduleFromARestTheVehicleStillHoldsStartsLaterUnchanged) {
+  // A request from the current state of a vehicle at rest, whose solve outlasted the lead:
+  // its start time has passed, but the vehicle still rests where the plan begins, so the plan
+  // starts at now + lead as it is (a re-plan would be as slow, and as late: seen in
+  // e2e.lifecycle's storm, aborted at the re-plan limit). Where the vehicle is not at the
+  // plan's start, a late schedule is still re-planned.
+  Executor ex({{"sc-a", ModelA()}}, Options());  // lead_time 0.05
+  FakePlant plant;
+  double wall = 0.0;
+  ex.OnTelemetry(plant.Step(0.01), wall);
+  ex.OnTelemetry(plant.Step(0.01), wall += 0.01);  // now 0.02
+  Schedule elsewhere = BangBangA(6, kPi / 2);
+  elsewhere.plan_start_sim_time = 0.005;
+  elsewhere.initial_state(0) = 0.1;  // not where the vehicle is
+  Outputs refused = ex.OnSchedule(elsewhere, wall);
+  EXPECT_TRUE(refused.commands.empty());
+  EXPECT_EQ(refused.replans.size(), 1u);
+  Schedule late = BangBangA(7, kPi / 2);
+  late.plan_start_sim_time = 0.005;  // in the past
+  Outputs out = ex.OnSchedule(late, wall);
+  ASSERT_EQ(out.commands.size(), 1u);
+  EXPECT_TRUE(out.replans.empty());
+  EXPECT_NEAR(out.commands[0].segments.front().start_time, 0.02 + 0.05, 1e-12);
+  Fly(ex, plant, out.commands[0]);
+  std::optional<StatusUpdate> final_status;
+  for (int i = 0; i < 500 && !final_status; ++i) {
+    wall += 0.01;
+    for (const auto& st : ex.OnTelemetry(plant.Step(0.01), wall).statuses) {
+      if (st.state != RequestState::kExecuting) final_status = st;
+    }
+  }
+  ASSERT_TRUE(final_status);
+  EXPECT_EQ(final_status->state, RequestState::kCompleted) << final_status->reason;
+  EXPECT_LT(std::abs(final_status->pointing_error_rad), 1e-9);
 }
 
 TEST(Executor, ModelMismatchTriggersBoundedReplansThenAborts) {

@@ -1,12 +1,36 @@
 // The cold search of the pointing problem (pipeline.hpp).
 #include "pipeline.hpp"
 
+#include "turn_bound.hpp"
+
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace retarget::planner::detail {
 
 using core::Model;
+
+namespace {
+
+// Every extremal of the other turn direction turns link 2 by at least 2 pi - turn - delta,
+// where delta = 2 asin(1/R) bounds how far the bearing of the target can move as the elbow
+// moves (frame.hpp's turn is the bearing from the starting elbow). When the energy bound of
+// such a turn (turn_bound.hpp) is slower than a verified extremal already found, that
+// direction cannot hold the minimum: its search is skipped, which is exact, not a heuristic.
+bool OtherWayCannotWin(const Frame& frame, const std::vector<Verified>& found) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Verified& v : found) {
+    if (v.status == PlanStatus::kOptimal) best = std::min(best, v.extremal.final_time);
+  }
+  if (!std::isfinite(best)) return false;
+  const ShootingProblem& P = frame.canonical;
+  const double delta = 2.0 * std::asin(std::min(1.0, P.target.InverseDistance()));
+  const double other_turn = 2.0 * kPi - std::abs(frame.turn) - delta;
+  return other_turn > 0.0 && TurnLowerBound(P.vehicle, P.initial_state, other_turn) > best;
+}
+
+}  // namespace
 
 std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o,
                                  const SearchSettings& settings, WorkCounters* counters,
@@ -38,6 +62,7 @@ std::vector<Verified> ColdSearch(const Frame& frame, const PlannerOptions& o,
   const bool two_axis = P.vehicle.model == Model::C || P.vehicle.model == Model::D;
   for (double turn : turns) {
     if (deadline.Expired()) break;
+    if (two_axis && turn != turns.front() && OtherWayCannotWin(frame, found)) break;
     Extremal e;
     Failure why;
     // Models C and D: the extremals of the linearised problem, each with its own structure

@@ -72,6 +72,7 @@ std::string_view PlanStatusName(PlanStatus status) {
     case PlanStatus::kConditionsViolated: return "conditions_violated";
     case PlanStatus::kSingularArc: return "singular_arc";
     case PlanStatus::kTimeLimit: return "time_limit";
+    case PlanStatus::kFeasible: return "feasible";
   }
   return "unknown";
 }
@@ -388,6 +389,29 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
                       "shortening t_f (to " + Num(search.best.final_time, 10) + ") while Pontryagin's signs (18) "
                       "still fail by " + Num(search.best.sign_check.violation, 3) +
                       "; this schedule meets the boundary conditions and is flyable, but it is not proven minimal" +
+                      (best ? " (the best extremal: " + std::string(PlanStatusName(best->status)) + ": " + best->message + ")"
+                            : std::string(" (no extremal verified)"));
+    return finish();
+  }
+  // No verified extremal, and the search's fastest schedule fails the signs (18) without
+  // chattering (its refinements did not converge, or did not shorten t_f): it meets (11), (12)
+  // and is flown rather than none, labelled feasible (seen from rest with the elbow folded,
+  // where the search's inserted pairs stall; docs/PLANNER_CONVERGENCE.md).
+  if (!one_axis && !(best && best->status == PlanStatus::kOptimal) && plausibility.Search() &&
+      plausibility.Search()->found && plausibility.Search()->best.sign_check.computed &&
+      detail::FillSummaryFromSchedule(frame, plausibility.Search()->best, options, &summary)) {
+    const StructureSearchSummary& search = *plausibility.Search();
+    // A search step that met a singular arc (a switching function vanishing with its rate)
+    // keeps that verdict; the schedule is flown all the same.
+    const bool singular = !best && failures.SingularArc();
+    summary.status = singular ? PlanStatus::kSingularArc : PlanStatus::kFeasible;
+    summary.method = "switching-time structure search: fastest bang-bang schedule found";
+    summary.message = std::string(singular ? "a singular arc was met (" + failures.text.substr(0, 200) + "...); " : "") +
+                      "no extremal verified; the structure search's fastest schedule (t_f " +
+                      Num(search.best.final_time, 10) + ", " + std::to_string(search.refinements) +
+                      " switch pairs tried) meets the boundary conditions but Pontryagin's signs (18) fail by " +
+                      Num(search.best.sign_check.violation, 3) +
+                      ": flyable, not proven minimal (a faster schedule may exist)" +
                       (best ? " (the best extremal: " + std::string(PlanStatusName(best->status)) + ": " + best->message + ")"
                             : std::string(" (no extremal verified)"));
     return finish();

@@ -205,6 +205,28 @@ TEST(StartingStates, AFoldedElbowWhoseBangBangChattersIsFlownAsSingularArc) {
   }
 }
 
+TEST(StartingStates, WhereNoExtremalIsVerifiedTheFastestScheduleIsFlownAsFeasible) {
+  // Where e2e.lifecycle's request storm left its vehicle (C, at rest, elbow folded to 3.82 rad,
+  // then Psi 33 deg): no extremal is verified, and the structure search's best fails the signs
+  // (18) by 7e-5 while the switch pairs it inserts do not converge. The request used to end
+  // plan_failed. The plan is now that schedule, labelled feasible (not optimal, flyable): it
+  // reaches the target, and no schedule of the default structures is faster.
+  const PlanningProblem p = Problem(Model::C, 33.0, 100.0,
+                                    State(0.35175967586544837, -6.9493784738318716e-11, 3.8187131513452028,
+                                          5.5126106510635868e-11));
+  const PlanSummary s = SolveUnbounded(p);
+  EXPECT_EQ(s.status, PlanStatus::kFeasible) << s.FullReport();
+  EXPECT_FALSE(s.IsOptimal());
+  EXPECT_TRUE(s.IsFlyable()) << s.FullReport();
+  EXPECT_GT(s.switching_sign_violation, PlannerOptions{}.switching_sign_tolerance);
+  ExpectFliesToTheTarget(p, s);
+  StructureSearchOptions defaults_only;
+  defaults_only.max_refinements = 0;
+  const StructureSearchSummary search = SearchSwitchingStructures(p.vehicle, p.initial_state, p.target, defaults_only);
+  ASSERT_TRUE(search.found);
+  EXPECT_LE(s.final_time, search.best.final_time * (1.0 + 1e-12)) << search.BriefReport();
+}
+
 TEST(StartingStates, NoOptimalPlanFromAMovingStateIsBeatenByTheSwitchingTimeSearch) {
   // Never a wrong "optimal": each plan returned optimal from a random moving state of C or D
   // is at least as fast as the fastest schedule the independent structure search finds.

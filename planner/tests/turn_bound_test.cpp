@@ -1,5 +1,5 @@
-// The energy lower bound of a turn of link 2 (planner/src/turn_bound.hpp), and the planner's
-// determinism.
+// The energy lower bound of a turn of link 2 (planner/src/turn_bound.hpp), the turn direction
+// it lets the cold search skip, and the planner's determinism.
 #include "retarget/planner/planner.hpp"
 
 #include "../src/turn_bound.hpp"
@@ -71,6 +71,32 @@ TEST(TurnLowerBound, ZeroForNoTurnAndForTheOneAxisModels) {
   EXPECT_GT(detail::TurnLowerBound(v, core::State::Zero(), kPi), 0.0);
   v.model = Model::A;
   EXPECT_EQ(detail::TurnLowerBound(v, core::State::Zero(), kPi), 0.0);
+}
+
+TEST(ColdSearch, ASmallCorrectionSkipsTheFullTurnTheOtherWayRound) {
+  // The executor's end correction: nearly at rest, nearly on target. The other way round is a
+  // full revolution, which the bound shows slower than the small correction found first; the
+  // search of both directions then costs what the search of one does, and finds the same plan.
+  std::mt19937 rng(7u);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (Model model : {Model::C, Model::D}) {
+    for (int k = 0; k < 4; ++k) {
+      PlanningProblem p;
+      p.vehicle.model = model;
+      p.target = core::Target{kPi / 2.0, std::numeric_limits<double>::infinity()};
+      const double x1 = 0.3 + 0.5 * unit(rng);
+      p.initial_state << x1, 5e-4 * unit(rng), kPi / 2.0 - x1 + 2e-4 * unit(rng), 5e-4 * unit(rng);
+      PlannerOptions one = Unbounded();
+      one.search_all_candidates = false;
+      const PlanSummary both = Solve(p, Unbounded());
+      const PlanSummary single = Solve(p, one);
+      SCOPED_TRACE(both.BriefReport());
+      ASSERT_TRUE(both.IsOptimal()) << both.FullReport();
+      ASSERT_TRUE(single.IsOptimal()) << single.FullReport();
+      EXPECT_NEAR(both.final_time, single.final_time, 1e-12);
+      EXPECT_EQ(both.integrations, single.integrations) << "the other way round was searched";
+    }
+  }
 }
 
 TEST(Determinism, TheSameSolveTwiceDoesTheSameWork) {

@@ -139,13 +139,14 @@ constexpr std::array<std::pair<msg::Model, std::string_view>, 4> kModelNames{{
     {msg::Model::MODEL_D, "D"},
 }};
 
-constexpr std::array<std::pair<msg::PlanStatus, std::string_view>, 6> kPlanStatusNames{{
+constexpr std::array<std::pair<msg::PlanStatus, std::string_view>, 7> kPlanStatusNames{{
     {msg::PlanStatus::PLAN_INVALID_PROBLEM, "invalid_problem"},
     {msg::PlanStatus::PLAN_OPTIMAL, "optimal"},
     {msg::PlanStatus::PLAN_NOT_CONVERGED, "not_converged"},
     {msg::PlanStatus::PLAN_CONDITIONS_VIOLATED, "conditions_violated"},
     {msg::PlanStatus::PLAN_SINGULAR_ARC, "singular_arc"},
     {msg::PlanStatus::PLAN_TIME_LIMIT, "time_limit"},
+    {msg::PlanStatus::PLAN_FEASIBLE, "feasible"},
 }};
 
 constexpr std::array<std::pair<msg::CommandRefusal, std::string_view>, 13> kRefusalNames{{

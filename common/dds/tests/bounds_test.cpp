@@ -261,8 +261,10 @@ TEST(Bounds, EnumFieldsOutsideTheirValuesAreProblems) {
   s.model(static_cast<msg::Model>(4));
   EXPECT_EQ(SampleProblem(s), "model 4 is not a value of the enum");
   s.model(msg::Model::MODEL_C);
-  s.status(static_cast<msg::PlanStatus>(6));
-  EXPECT_EQ(SampleProblem(s), "status 6 is not a value of the enum");
+  s.status(static_cast<msg::PlanStatus>(7));
+  EXPECT_EQ(SampleProblem(s), "status 7 is not a value of the enum");
+  s.status(msg::PlanStatus::PLAN_FEASIBLE);
+  EXPECT_EQ(SampleProblem(s), "optimal is true but status is feasible");
   s.status(msg::PlanStatus::PLAN_NOT_CONVERGED);
   EXPECT_EQ(SampleProblem(s), "optimal is true but status is not_converged");
   s.optimal(false);
@@ -279,6 +281,7 @@ TEST(Bounds, EnumFieldsOutsideTheirValuesAreProblems) {
   EXPECT_EQ(SampleProblem(st), "");
   EXPECT_EQ(ToString(msg::Model::MODEL_B), "B");
   EXPECT_EQ(ToString(msg::PlanStatus::PLAN_TIME_LIMIT), "time_limit");
+  EXPECT_EQ(ToString(msg::PlanStatus::PLAN_FEASIBLE), "feasible");
   EXPECT_EQ(ToString(msg::CommandRefusal::REFUSAL_BAD_VEHICLE_ID), "bad_vehicle_id");
 }
 

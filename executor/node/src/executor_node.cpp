@@ -43,6 +43,7 @@ executor::Schedule FromMessage(const msg::TorqueSchedule& m) {
   s.segments = dds::SegmentsOf(m);
   s.manoeuvre = dds::FromMessage(m.manoeuvre()).value_or(core::Manoeuvre::kPoint);  // checked on receipt
   s.singular_arc = m.status() == msg::PlanStatus::PLAN_SINGULAR_ARC;
+  s.feasible = m.status() == msg::PlanStatus::PLAN_FEASIBLE;
   return s;
 }
 

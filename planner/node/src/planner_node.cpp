@@ -43,6 +43,7 @@ msg::PlanStatus ToMessage(planner::PlanStatus status) {
     case planner::PlanStatus::kConditionsViolated: return msg::PlanStatus::PLAN_CONDITIONS_VIOLATED;
     case planner::PlanStatus::kSingularArc: return msg::PlanStatus::PLAN_SINGULAR_ARC;
     case planner::PlanStatus::kTimeLimit: return msg::PlanStatus::PLAN_TIME_LIMIT;
+    case planner::PlanStatus::kFeasible: return msg::PlanStatus::PLAN_FEASIBLE;
   }
   return msg::PlanStatus::PLAN_INVALID_PROBLEM;  // not reached: every status is named above
 }

@@ -53,12 +53,14 @@ struct Schedule {
   /// rest only). A stop already at rest has t_f = 0 and no segments: a hold is sent.
   core::Manoeuvre manoeuvre = core::Manoeuvre::kPoint;
   bool singular_arc = false;           ///< the planner's status was singular_arc
+  bool feasible = false;               ///< the planner's status was feasible (not proven minimal)
 
-  /// To be flown: optimal, or a plan the planner could not prove minimal (singular arc) that
-  /// still meets its end conditions: a stop, or a pointing plan with segments
+  /// To be flown: optimal, or a plan the planner could not prove minimal (singular arc,
+  /// feasible) that still meets its end conditions: a stop, or a pointing plan with segments
   /// (planner::PlanSummary::IsFlyable).
   bool Flyable() const {
-    return optimal || (singular_arc && (manoeuvre == core::Manoeuvre::kStop || !segments.empty()));
+    return optimal ||
+           ((singular_arc || feasible) && (manoeuvre == core::Manoeuvre::kStop || !segments.empty()));
   }
 };
 
@@ -444,6 +446,9 @@ class Executor {
   // The configured tolerances, raised to what the telemetry noise allows.
   double DriftAngleTolerance(double since_anchor) const;  // time since the prediction's anchor
   double DriftRateTolerance() const;
+  // The vehicle is at rest where `schedule` begins (both at rest, angles within the drift
+  // tolerance): a schedule that arrives after its start time can start later unchanged.
+  bool AtRestAtItsStart(const TelemetrySample& now, const Schedule& schedule) const;
   double CompletionPointingTolerance() const;
   double CompletionRateTolerance() const;
   // The pointing error at x of the execution's target; 0 for a stop (it has none).

@@ -237,10 +237,13 @@ enum class PlanStatus {
   kSingularArc,         ///< a switching function vanishes over an interval (Eq. (21)):
                         ///< bang-bang is not optimal there, the plan is not returned as optimal
   kTimeLimit,           ///< PlannerOptions::max_solve_time_ms was exceeded
+  kFeasible,            ///< no extremal verified; the structure search's fastest schedule meets
+                        ///< (11), (12) (integrated afresh) but fails Pontryagin's signs (18):
+                        ///< flown, not proven minimal (PlanSummary::switching_sign_violation)
 };
 
 /// "optimal", "invalid_problem", "not_converged", "conditions_violated", "singular_arc",
-/// "time_limit".
+/// "time_limit", "feasible".
 std::string_view PlanStatusName(PlanStatus status);
 
 /// Residuals of the boundary and transversality conditions at t_f, as solved.
@@ -335,12 +338,13 @@ struct PlanSummary {
   double solve_time_ms = 0.0;    ///< wall time of Solve
 
   bool IsOptimal() const { return status == PlanStatus::kOptimal; }
-  /// A plan to fly: optimal, or not proven minimal because bang-bang chatters towards a
-  /// singular arc (kSingularArc) but with a schedule that meets the boundary conditions: a stop
-  /// that brings the vehicle to rest, or a pointing plan with its segments (a manoeuvre a little
-  /// slow is better than none). A kSingularArc pointing solve without segments is a failure.
+  /// A plan to fly: optimal, or not proven minimal (kSingularArc: bang-bang chatters towards
+  /// a singular arc; kFeasible: the signs (18) fail) but with a schedule that meets the
+  /// boundary conditions: a stop that brings the vehicle to rest, or a pointing plan with its
+  /// segments (a manoeuvre a little slow is better than none). Either status without segments
+  /// (a pointing solve) is a failure.
   bool IsFlyable() const {
-    return IsOptimal() || (status == PlanStatus::kSingularArc &&
+    return IsOptimal() || ((status == PlanStatus::kSingularArc || status == PlanStatus::kFeasible) &&
                            (manoeuvre == core::Manoeuvre::kStop || !segments.empty()));
   }
   /// One line: status, t_f, switch counts, residual, |H|, time.
