@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 
 namespace retarget::executor {
@@ -61,6 +62,17 @@ struct FakePlant {
 void Fly(Executor& ex, FakePlant& plant, const Command& c) {
   plant.Apply(c);
   ex.OnPlantAcceptance(c.vehicle_id, c.command_id, plant.t);
+}
+
+// Telemetry every 0.01 until a status other than executing (at most 5 time units).
+std::optional<StatusUpdate> RunToFinalStatus(Executor& ex, FakePlant& plant, double& wall) {
+  for (int i = 0; i < 500; ++i) {
+    wall += 0.01;
+    for (const auto& st : ex.OnTelemetry(plant.Step(0.01), wall).statuses) {
+      if (st.state != RequestState::kExecuting) return st;
+    }
+  }
+  return std::nullopt;
 }
 
 PlannerStatus Planner(std::uint64_t request_id, lifecycle::State state, std::uint64_t seq = 0,
@@ -150,13 +162,7 @@ TEST(Executor, ANotProvenMinimalPlanWithSegmentsIsFlownAndOneWithoutIsNot) {
   Outputs out = ex.OnSchedule(s, wall);
   ASSERT_EQ(out.commands.size(), 1u);
   Fly(ex, plant, out.commands[0]);
-  std::optional<StatusUpdate> final_status;
-  for (int i = 0; i < 500 && !final_status; ++i) {
-    wall += 0.01;
-    for (const auto& st : ex.OnTelemetry(plant.Step(0.01), wall).statuses) {
-      if (st.state != RequestState::kExecuting) final_status = st;
-    }
-  }
+  const std::optional<StatusUpdate> final_status = RunToFinalStatus(ex, plant, wall);
   ASSERT_TRUE(final_status);
   EXPECT_EQ(final_status->state, RequestState::kCompleted) << final_status->reason;
   EXPECT_EQ(final_status->request_id, 7u);
@@ -186,13 +192,7 @@ TEST(Executor, ALateScheduleFromARestTheVehicleStillHoldsStartsLaterUnchanged) {
   EXPECT_TRUE(out.replans.empty());
   EXPECT_NEAR(out.commands[0].segments.front().start_time, 0.02 + 0.05, 1e-12);
   Fly(ex, plant, out.commands[0]);
-  std::optional<StatusUpdate> final_status;
-  for (int i = 0; i < 500 && !final_status; ++i) {
-    wall += 0.01;
-    for (const auto& st : ex.OnTelemetry(plant.Step(0.01), wall).statuses) {
-      if (st.state != RequestState::kExecuting) final_status = st;
-    }
-  }
+  const std::optional<StatusUpdate> final_status = RunToFinalStatus(ex, plant, wall);
   ASSERT_TRUE(final_status);
   EXPECT_EQ(final_status->state, RequestState::kCompleted) << final_status->reason;
   EXPECT_LT(std::abs(final_status->pointing_error_rad), 1e-9);

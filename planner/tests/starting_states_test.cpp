@@ -91,6 +91,16 @@ void ExpectFliesToTheTarget(const PlanningProblem& p, const PlanSummary& s) {
   EXPECT_LE(std::abs(core::PointingError(p.target, xf)), 1e-8) << s.FullReport();
 }
 
+// No schedule of the structure search's default structures (without refinements) is faster
+// than the plan.
+void ExpectNoDefaultStructureIsFaster(const PlanningProblem& p, const PlanSummary& s) {
+  StructureSearchOptions defaults_only;
+  defaults_only.max_refinements = 0;
+  const StructureSearchSummary search = SearchSwitchingStructures(p.vehicle, p.initial_state, p.target, defaults_only);
+  ASSERT_TRUE(search.found);
+  EXPECT_LE(s.final_time, search.best.final_time * (1.0 + 1e-12)) << search.BriefReport();
+}
+
 TEST(StartingStates, ModelAIsCheckedNumericallyAlongTheClosedFormsTurn) {
   // From rest with the elbow locked at 1.2165 rad the closed form turns the shoulder 167 deg
   // back. The elbow's bearing of the target points the other way round; the numerical check
@@ -196,12 +206,7 @@ TEST(StartingStates, AFoldedElbowWhoseBangBangChattersIsFlownAsSingularArc) {
     EXPECT_TRUE(s.IsFlyable()) << s.FullReport();
     EXPECT_GT(s.switching_sign_violation, PlannerOptions{}.switching_sign_tolerance);
     ExpectFliesToTheTarget(p, s);
-    StructureSearchOptions defaults_only;
-    defaults_only.max_refinements = 0;
-    const StructureSearchSummary search =
-        SearchSwitchingStructures(p.vehicle, p.initial_state, p.target, defaults_only);
-    ASSERT_TRUE(search.found);
-    EXPECT_LE(s.final_time, search.best.final_time * (1.0 + 1e-12)) << search.BriefReport();
+    ExpectNoDefaultStructureIsFaster(p, s);
   }
 }
 
@@ -220,11 +225,7 @@ TEST(StartingStates, WhereNoExtremalIsVerifiedTheFastestScheduleIsFlownAsFeasibl
   EXPECT_TRUE(s.IsFlyable()) << s.FullReport();
   EXPECT_GT(s.switching_sign_violation, PlannerOptions{}.switching_sign_tolerance);
   ExpectFliesToTheTarget(p, s);
-  StructureSearchOptions defaults_only;
-  defaults_only.max_refinements = 0;
-  const StructureSearchSummary search = SearchSwitchingStructures(p.vehicle, p.initial_state, p.target, defaults_only);
-  ASSERT_TRUE(search.found);
-  EXPECT_LE(s.final_time, search.best.final_time * (1.0 + 1e-12)) << search.BriefReport();
+  ExpectNoDefaultStructureIsFaster(p, s);
 }
 
 TEST(StartingStates, NoOptimalPlanFromAMovingStateIsBeatenByTheSwitchingTimeSearch) {
