@@ -121,6 +121,46 @@ TEST_P(Identification, ReachesNearlyTheTrueVehiclesMinimumTime) {
   }
 }
 
+// The same loop with the issue's telemetry noise on top of the model error: 1e-5 rad on the
+// angles and 1e-4 rad/time on the rates, Gaussian, told to the executor (telemetry_noise), so
+// that its drift and completion tolerances allow for it. Must complete, within 5x the angle
+// noise of the target. The achieved time over the true minimum is printed, not asserted: issue
+// 13's 3 % is NOT met under noise (1.001 to 1.98 in 10 runs of C and D; docs/CLOSED_LOOP.md).
+class IdentificationUnderNoise : public ::testing::TestWithParam<Case> {};
+
+TEST_P(IdentificationUnderNoise, CompletesWithinFiveTimesTheNoise) {
+  const Case c = GetParam();
+  constexpr double kAngleNoise = 1e-5, kRateNoise = 1e-4;
+  const TrueVehicle truth = Perturbed();
+  const double t_true = TrueMinimumTime(c.model, truth, c.psi_deg);
+  System system(RETARGET_TEST_NAME, [&](const std::string& dir) {
+    TruePlant(dir, c.vehicle, truth);
+    EditConfig(dir, "plant_sim.yaml", "angle_noise_std_rad: 0", "angle_noise_std_rad: 1.0e-5");
+    EditConfig(dir, "plant_sim.yaml", "rate_noise_std: 0", "rate_noise_std: 1.0e-4");
+    EditConfig(dir, "executor.yaml", "angle_std_rad: 0", "angle_std_rad: 1.0e-5");
+    EditConfig(dir, "executor.yaml", "rate_std: 0", "rate_std: 1.0e-4");
+  });
+  const std::uint64_t id = system.Send(c.vehicle, c.psi_deg);
+  const auto final_status = system.WaitFinal(c.vehicle, id, std::chrono::seconds(60));
+  ASSERT_TRUE(final_status) << system.Describe();
+  for (const auto& s : system.AllStatuses()) {
+    if (s.vehicle_id() == c.vehicle && s.source() != msg::StatusSource::SOURCE_PLANT_SIM) {
+      std::printf("    %s\n", s.reason().c_str());
+    }
+  }
+  ASSERT_EQ(final_status->state(), msg::RetargetState::COMPLETED) << Show(final_status) << "\n" << system.Describe();
+  EXPECT_LE(std::abs(final_status->pointing_error_rad()), 5.0 * kAngleNoise) << Show(final_status);
+  const double ratio = final_status->achieved_time() / t_true;
+  std::printf("| %s, noise %.0e rad, %.0e rad/time | %u | %.4f / %.4f = %.4f | %.2e |\n", c.vehicle, kAngleNoise,
+              kRateNoise, final_status->replan_count(), final_status->achieved_time(), t_true, ratio,
+              final_status->pointing_error_rad());
+  EXPECT_GE(ratio, 1.0 - 1e-9) << "faster than the true minimum: the achieved time is not measured";
+}
+
+INSTANTIATE_TEST_SUITE_P(TwoAxisModels, IdentificationUnderNoise,
+                         ::testing::Values(Case{"sc-c", core::Model::C, 90.0}, Case{"sc-d", core::Model::D, 120.0}),
+                         [](const auto& info) { return std::string(core::ModelName(info.param.model)); });
+
 // `retarget record` and `retarget plot` of this closed loop (issue 13): the recording carries
 // the executor's identified vehicle and its statuses' sim times, so the plot marks the
 // identification update and every flown re-plan, on a log-scale pointing-error panel too.
