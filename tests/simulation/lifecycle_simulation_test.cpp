@@ -109,6 +109,7 @@
 #include <deque>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -483,6 +484,9 @@ class Simulation {
     bool executor_reported = false;
     std::uint64_t commands = 0;
     bool planner_final_withheld = false;  // journaled, then a crash before it went out
+    // When the executor first decided "completed" (published or not: a crash half-way through
+    // publishing withholds it, and its journal publishes it again after the restart).
+    double completion_decided_at = std::numeric_limits<double>::infinity();
     core::Target target;
   };
   struct LastCommand {
@@ -1095,6 +1099,11 @@ void Simulation::PlannerServe() {
 // ---- executor ----------------------------------------------------------------------------------
 
 bool Simulation::PublishExecutor(const executor::Outputs& out) {
+  for (const executor::StatusUpdate& u : out.statuses) {
+    if (u.state != executor::RequestState::kCompleted) continue;
+    const auto it = views_.find({u.vehicle_id, u.request_id});
+    if (it != views_.end()) it->second.completion_decided_at = std::min(it->second.completion_decided_at, now_);
+  }
   const std::size_t total = out.commands.size() + out.replans.size() + out.statuses.size();
   std::size_t budget = total;
   if (armed_[kExecutor] == Armed::kPublish && total > 0) {
@@ -1812,7 +1821,10 @@ void Simulation::CheckEnd() {
       for (const PlantVehicle& q : plant_.vehicles) {
         if (q.id == id) p = &q;
       }
-      if (p->reset_at < n.final_time) {
+      // A plant reset (the vehicle put back to zero) after the completion was decided moves
+      // it off a target it reached; the completion may have gone out later, re-published
+      // from the executor's journal after a crash (seed 1544).
+      if (p->reset_at < std::min(n.final_time, n.completion_decided_at)) {
         const double error = core::PointingError(n.target, p->x);
         const double rate = std::max(std::abs(p->x(1)), std::abs(p->x(3)));
         if (!(std::abs(error) <= 1e-3 && rate <= 1e-3)) {
