@@ -376,44 +376,34 @@ PlanSummary SolveWith(const PlanningProblem& problem, const PlannerOptions& opti
                     std::string(PlanStatusName(best->status)) + ": " + best->message + ")";
     best->status = PlanStatus::kTimeLimit;
   }
-  // Bang-bang chatters towards a singular arc (Eq. (21)): no bang-bang plan is minimal and the
-  // intermediate torque is not computed, but the search's fastest schedule meets (11), (12)
-  // (integrated afresh) and is flown rather than none, labelled singular_arc, as for a stop.
-  // Seen from rest with the elbow folded past about 2.1 rad (docs/PLANNER_CONVERGENCE.md).
-  if (!one_axis && plausibility.Chatters() && !(best && best->status == PlanStatus::kOptimal) &&
-      detail::FillSummaryFromSchedule(frame, plausibility.Search()->best, options, &summary)) {
-    const StructureSearchSummary& search = *plausibility.Search();
-    summary.status = PlanStatus::kSingularArc;
-    summary.method = "switching-time structure search: bang-bang approximation of a singular arc";
-    summary.message = "bang-bang chatters towards a singular arc: the structure search's inserted switch pairs keep "
-                      "shortening t_f (to " + Num(search.best.final_time, 10) + ") while Pontryagin's signs (18) "
-                      "still fail by " + Num(search.best.sign_check.violation, 3) +
-                      "; this schedule meets the boundary conditions and is flyable, but it is not proven minimal" +
-                      (best ? " (the best extremal: " + std::string(PlanStatusName(best->status)) + ": " + best->message + ")"
-                            : std::string(" (no extremal verified)"));
-    return finish();
-  }
-  // No verified extremal, and the search's fastest schedule fails the signs (18) without
-  // chattering (its refinements did not converge, or did not shorten t_f): it meets (11), (12)
-  // and is flown rather than none, labelled feasible (seen from rest with the elbow folded,
-  // where the search's inserted pairs stall; docs/PLANNER_CONVERGENCE.md).
-  if (!one_axis && !(best && best->status == PlanStatus::kOptimal) && plausibility.Search() &&
-      plausibility.Search()->found && plausibility.Search()->best.sign_check.computed &&
-      detail::FillSummaryFromSchedule(frame, plausibility.Search()->best, options, &summary)) {
-    const StructureSearchSummary& search = *plausibility.Search();
-    // A search step that met a singular arc (a switching function vanishing with its rate)
-    // keeps that verdict; the schedule is flown all the same.
-    const bool singular = !best && failures.SingularArc();
+  // No verified extremal is optimal, but the structure search's fastest schedule meets (11),
+  // (12) (integrated afresh): it is flown rather than none, not called optimal (as for a stop).
+  // singular_arc when bang-bang chatters towards a singular arc (Eq. (21)), whose intermediate
+  // torque is not computed, or a search step met one; feasible otherwise (the signs (18) fail
+  // and a faster schedule may exist). Seen from rest with the elbow folded past about 2.1 rad
+  // (docs/PLANNER_CONVERGENCE.md, "Plans not proven minimal are flown").
+  const StructureSearchSummary* search = plausibility.Search();
+  if (!one_axis && !(best && best->status == PlanStatus::kOptimal) && search && search->found &&
+      search->best.sign_check.computed &&
+      detail::FillSummaryFromSchedule(frame, search->best, options, &summary)) {
+    const bool chatters = plausibility.Chatters();
+    const bool singular = chatters || (!best && failures.SingularArc());
     summary.status = singular ? PlanStatus::kSingularArc : PlanStatus::kFeasible;
-    summary.method = "switching-time structure search: fastest bang-bang schedule found";
-    summary.message = std::string(singular ? "a singular arc was met (" + failures.text.substr(0, 200) + "...); " : "") +
-                      "no extremal verified; the structure search's fastest schedule (t_f " +
-                      Num(search.best.final_time, 10) + ", " + std::to_string(search.refinements) +
-                      " switch pairs tried) meets the boundary conditions but Pontryagin's signs (18) fail by " +
-                      Num(search.best.sign_check.violation, 3) +
+    summary.method = chatters ? "switching-time structure search: bang-bang approximation of a singular arc"
+                              : "switching-time structure search: fastest bang-bang schedule found";
+    const std::string why =
+        chatters ? "bang-bang chatters towards a singular arc: the structure search's inserted switch pairs keep "
+                   "shortening t_f"
+        : singular ? "a search step met a singular arc (a switching function vanishing with its rate); no extremal "
+                     "verified"
+                   : "no extremal verified; " + std::to_string(search->refinements) +
+                         " switch pairs tried by the structure search";
+    summary.message = why + "; its fastest schedule (t_f " + Num(search->best.final_time, 10) +
+                      ") meets the boundary conditions while Pontryagin's signs (18) fail by " +
+                      Num(search->best.sign_check.violation, 3) +
                       ": flyable, not proven minimal (a faster schedule may exist)" +
                       (best ? " (the best extremal: " + std::string(PlanStatusName(best->status)) + ": " + best->message + ")"
-                            : std::string(" (no extremal verified)"));
+                            : std::string());
     return finish();
   }
   if (!best) {

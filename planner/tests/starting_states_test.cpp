@@ -101,6 +101,18 @@ void ExpectNoDefaultStructureIsFaster(const PlanningProblem& p, const PlanSummar
   EXPECT_LE(s.final_time, search.best.final_time * (1.0 + 1e-12)) << search.BriefReport();
 }
 
+// Solved (no budget) to `status`, not optimal but flyable: the signs (18) fail, the core's
+// RK4 flies it to the target, and no schedule of the default structures is faster.
+void ExpectFlownNotProvenMinimal(const PlanningProblem& p, PlanStatus status) {
+  const PlanSummary s = SolveUnbounded(p);
+  EXPECT_EQ(s.status, status) << s.FullReport();
+  EXPECT_FALSE(s.IsOptimal());
+  EXPECT_TRUE(s.IsFlyable()) << s.FullReport();
+  EXPECT_GT(s.switching_sign_violation, PlannerOptions{}.switching_sign_tolerance);
+  ExpectFliesToTheTarget(p, s);
+  ExpectNoDefaultStructureIsFaster(p, s);
+}
+
 TEST(StartingStates, ModelAIsCheckedNumericallyAlongTheClosedFormsTurn) {
   // From rest with the elbow locked at 1.2165 rad the closed form turns the shoulder 167 deg
   // back. The elbow's bearing of the target points the other way round; the numerical check
@@ -200,13 +212,7 @@ TEST(StartingStates, AFoldedElbowWhoseBangBangChattersIsFlownAsSingularArc) {
   };
   for (const PlanningProblem& p : cases) {
     SCOPED_TRACE(Describe(p));
-    const PlanSummary s = SolveUnbounded(p);
-    EXPECT_EQ(s.status, PlanStatus::kSingularArc) << s.FullReport();
-    EXPECT_FALSE(s.IsOptimal());
-    EXPECT_TRUE(s.IsFlyable()) << s.FullReport();
-    EXPECT_GT(s.switching_sign_violation, PlannerOptions{}.switching_sign_tolerance);
-    ExpectFliesToTheTarget(p, s);
-    ExpectNoDefaultStructureIsFaster(p, s);
+    ExpectFlownNotProvenMinimal(p, PlanStatus::kSingularArc);
   }
 }
 
@@ -219,13 +225,7 @@ TEST(StartingStates, WhereNoExtremalIsVerifiedTheFastestScheduleIsFlownAsFeasibl
   const PlanningProblem p = Problem(Model::C, 33.0, 100.0,
                                     State(0.35175967586544837, -6.9493784738318716e-11, 3.8187131513452028,
                                           5.5126106510635868e-11));
-  const PlanSummary s = SolveUnbounded(p);
-  EXPECT_EQ(s.status, PlanStatus::kFeasible) << s.FullReport();
-  EXPECT_FALSE(s.IsOptimal());
-  EXPECT_TRUE(s.IsFlyable()) << s.FullReport();
-  EXPECT_GT(s.switching_sign_violation, PlannerOptions{}.switching_sign_tolerance);
-  ExpectFliesToTheTarget(p, s);
-  ExpectNoDefaultStructureIsFaster(p, s);
+  ExpectFlownNotProvenMinimal(p, PlanStatus::kFeasible);
 }
 
 TEST(StartingStates, NoOptimalPlanFromAMovingStateIsBeatenByTheSwitchingTimeSearch) {
